@@ -1,0 +1,35 @@
+# Two entry points for a fresh machine: `make demo` (the main job) and `make test`.
+# Each creates .venv and installs the project into it when needed.
+VENV   ?= .venv
+PYTHON ?= python3
+BIN    := $(VENV)/bin
+export MUJOCO_GL ?= egl
+
+.PHONY: demo test lint bench sysdeps clean
+
+$(BIN)/.installed: pyproject.toml
+	@./scripts/ensure-system-deps.sh
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@touch $@
+
+demo: $(BIN)/.installed
+	$(BIN)/pw-ray render --scene tabletop --out runs/demo
+
+lint: $(BIN)/.installed
+	$(BIN)/ruff check pw_ray tests benchmarks
+	$(BIN)/ruff format --check pw_ray tests benchmarks
+	$(BIN)/mypy
+
+test: lint
+	$(BIN)/pytest
+
+bench: $(BIN)/.installed
+	$(BIN)/python benchmarks/world_bench.py
+
+sysdeps:
+	./scripts/ensure-system-deps.sh
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache .mypy_cache .ruff_cache

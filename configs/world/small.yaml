@@ -1,0 +1,3 @@
+# Small, fast renders for tests and smoke runs.
+world:
+  render: {width: 96, height: 72}

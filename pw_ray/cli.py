@@ -1,0 +1,107 @@
+"""The ``pw-ray`` command (also ``python -m pw_ray``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from pw_ray.config import RenderConfig, RunConfig
+from pw_ray.errors import PwRayError
+
+
+def _load_config(path: str | None) -> RunConfig:
+    return RunConfig.from_yaml(path) if path else RunConfig()
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    """Render a scene's start view and one child per executable action into PNG files."""
+    from pw_ray.world import Simulator
+
+    config = _load_config(args.config)
+    if args.width or args.height:
+        render = config.world.render.model_copy(
+            update={
+                "width": args.width or config.world.render.width,
+                "height": args.height or config.world.render.height,
+            }
+        )
+        RenderConfig.model_validate(render.model_dump())
+        config = config.model_copy(update={"world": config.world.model_copy(update={"render": render})})
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    scene: str | Path = Path(args.scene) if args.scene.endswith(".xml") else args.scene
+    with Simulator.for_scene(scene, config=config) as sim:
+        root = sim.reset()
+        (out / "start.png").write_bytes(root.observation.png())
+        actions = sim.actions(root.state)
+        index: list[dict[str, object]] = [
+            {"action": None, "image": "start.png", "visible": root.observation.visible_pixels()}
+        ]
+        for i, action in enumerate(actions, start=1):
+            child = sim.step(root.state, action)
+            stem = f"{i:02d}_{action.name.replace(' ', '_')}"
+            (out / f"{stem}.png").write_bytes(child.observation.png())
+            frames = []
+            for j, frame in enumerate(child.frames[:-1], start=1):
+                name = f"{stem}_frame{j}.png"
+                (out / name).write_bytes(frame.png())
+                frames.append(name)
+            index.append(
+                {
+                    "action": action.name,
+                    "image": f"{stem}.png",
+                    "frames": frames,
+                    "settle_steps": child.info.settle_steps,
+                    "at_rest": child.info.at_rest,
+                    "visible": child.observation.visible_pixels(),
+                }
+            )
+            if not args.quiet:
+                print(f"  [{i:2d}/{len(actions)}] {action.name:34s} -> {stem}.png", file=sys.stderr)
+    (out / "index.json").write_text(json.dumps(index, indent=2))
+    took = time.perf_counter() - started
+    print(f"Rendered the start view of scene {args.scene!r} and {len(actions)} children in {took:.1f} s.")
+    print(f"Images: {out.resolve()}  (index: {(out / 'index.json').resolve()})")
+    return 0
+
+
+def cmd_scenes(args: argparse.Namespace) -> int:
+    """List the built-in scenes."""
+    from pw_ray.world import BUILTIN_SCENES
+
+    for scene_id, make in sorted(BUILTIN_SCENES.items()):
+        scene = make()
+        print(f"{scene_id:12s} {len(scene.registry):2d} objects  {scene.description}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pw-ray", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    render = sub.add_parser("render", help=cmd_render.__doc__)
+    render.add_argument("--scene", default="tabletop", help="built-in scene id or an MJCF file (default: tabletop)")
+    render.add_argument("--out", default="runs/render", help="output folder (default: runs/render)")
+    render.add_argument("--config", help="RunConfig YAML file")
+    render.add_argument("--width", type=int, help="override world.render.width")
+    render.add_argument("--height", type=int, help="override world.render.height")
+    render.add_argument("--quiet", action="store_true", help="no per-action progress lines")
+    render.set_defaults(func=cmd_render)
+
+    scenes = sub.add_parser("scenes", help=cmd_scenes.__doc__)
+    scenes.set_defaults(func=cmd_scenes)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except PwRayError as exc:
+        print(f"pw-ray: error: {exc}", file=sys.stderr)
+        return 2

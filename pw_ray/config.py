@@ -1,0 +1,137 @@
+"""Typed run configuration: one pydantic root, :class:`RunConfig`, loaded from YAML.
+
+Every field has a default and a docstring (the docstrings are the configuration reference);
+unknown keys are errors that name the key and the file. Later layers add their own sections
+to :class:`RunConfig` rather than inventing separate configuration objects.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from pw_ray.errors import ConfigError
+
+Channel = Literal["rgb", "depth", "segmentation"]
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, use_attribute_docstrings=True)
+
+
+class RenderConfig(_Section):
+    """How observations are rendered."""
+
+    width: int = Field(320, ge=16, le=4096)
+    """Image width in pixels."""
+    height: int = Field(240, ge=16, le=4096)
+    """Image height in pixels."""
+    shadows: bool = False
+    """Render shadows. Off by default: on the CPU renderer they cost about 15x per frame."""
+    reflections: bool = True
+    """Render reflective materials (needed for mirror scenes)."""
+    channels: tuple[Channel, ...] = ("rgb", "depth", "segmentation")
+    """Channels of each post-action observation. Every channel is one render pass."""
+    frame_channels: tuple[Channel, ...] = ("rgb", "segmentation")
+    """Channels of the intermediate frames kept during physical actions."""
+
+    @model_validator(mode="after")
+    def _rgb_first(self) -> RenderConfig:
+        for name in ("channels", "frame_channels"):
+            value = getattr(self, name)
+            if "rgb" not in value:
+                raise ValueError(f"{name} must include 'rgb', got {list(value)}")
+            if len(set(value)) != len(value):
+                raise ValueError(f"{name} lists a channel twice: {list(value)}")
+        return self
+
+
+class CameraConfig(_Section):
+    """The agent camera and its actions (ESI-Bench vocabulary and step sizes)."""
+
+    move_step: float = Field(0.25, gt=0)
+    """Metres per move_forward/backward/left/right/up/down. Moves stay level."""
+    turn_step_deg: float = Field(15.0, gt=0, le=90)
+    """Degrees per turn_left/right/up/down."""
+    pitch_limit_deg: float = Field(60.0, gt=0, lt=90)
+    """Pitch is clamped to [-limit, +limit]; a turn that cannot move is not offered."""
+    fovy_deg: float = Field(60.0, gt=5, lt=170)
+    """Vertical field of view of an injected camera rig."""
+    bounds_margin: float = Field(1.0, ge=0)
+    """When a scene gives no camera bounds: metres added around the objects' bounding box."""
+
+
+class SettleConfig(_Section):
+    """How physical actions settle the physics."""
+
+    max_steps: int = Field(1500, ge=1)
+    """Step cap: a physical action stops stepping here even if the world is still moving."""
+    min_steps: int = Field(10, ge=0)
+    """Always step at least this many times after an action."""
+    rest_velocity: float = Field(0.005, gt=0)
+    """The world is at rest when every joint speed is below this (m/s or rad/s) ..."""
+    rest_steps: int = Field(25, ge=1)
+    """... for this many consecutive steps."""
+    frame_every: int = Field(60, ge=1)
+    """Keep an intermediate frame every this many physics steps (plus the final one)."""
+    max_frames: int = Field(8, ge=1)
+    """At most this many intermediate frames per action (evenly thinned if more)."""
+    push_speed: float = Field(0.6, gt=0)
+    """Initial speed (m/s) a push gives an object."""
+    drop_clearance: float = Field(0.01, ge=0)
+    """Gap (m) left under an object placed on, inside or onto something before it drops."""
+
+
+class WorldConfig(_Section):
+    """The MuJoCo world layer: rendering, camera actions and physics settling."""
+
+    render: RenderConfig = RenderConfig()
+    """Observation rendering."""
+    camera: CameraConfig = CameraConfig()
+    """Camera actions."""
+    settle: SettleConfig = SettleConfig()
+    """Physical actions."""
+
+
+class RunConfig(_Section):
+    """Root of a pw_ray configuration. Load from YAML with :meth:`from_yaml`."""
+
+    world: WorldConfig = WorldConfig()
+    """World layer settings."""
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> RunConfig:
+        """Load a YAML file; errors name the file and the offending key."""
+        path = Path(path)
+        try:
+            raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise ConfigError(f"{path}: cannot read config: {exc}") from exc
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"{path}: invalid YAML: {exc}") from exc
+        return cls.from_dict(raw or {}, source=str(path))
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "<config>") -> RunConfig:
+        """Validate a mapping; errors name ``source`` and the offending key."""
+        if not isinstance(data, dict):
+            raise ConfigError(f"{source}: expected a mapping at the top level, got {type(data).__name__}")
+        try:
+            return cls.model_validate(data)
+        except ValidationError as exc:
+            raise ConfigError(format_validation_error(exc, source)) from exc
+
+
+def format_validation_error(exc: ValidationError, source: str) -> str:
+    """One line per problem: ``source: key.path: message``."""
+    lines = []
+    for err in exc.errors():
+        key = ".".join(str(part) for part in err["loc"]) or "<root>"
+        if err["type"] == "extra_forbidden":
+            lines.append(f"{source}: unknown key '{key}'")
+        else:
+            lines.append(f"{source}: {key}: {err['msg']}")
+    return "\n".join(lines)

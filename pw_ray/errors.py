@@ -1,0 +1,76 @@
+"""The pw_ray exception tree.
+
+Every error pw_ray raises on purpose derives from :class:`PwRayError`; third-party errors are
+translated at the boundary (``raise ... from exc``) so callers need to catch only this tree::
+
+    PwRayError
+    ├── ConfigError              a config file or value is invalid (names file and key)
+    ├── SceneError               a scene cannot be built
+    │   ├── MJCFError            MuJoCo rejected the MJCF (carries the parser's message)
+    │   └── UnknownObjectError   a name is not in the scene's object registry
+    ├── StateError               a serialized world state cannot be restored
+    │   ├── StateFormatError     truncated / not a pw_ray state / wrong field type
+    │   ├── StateVersionError    written by an unsupported state format version
+    │   └── StateMismatchError   written for another model, MuJoCo build or signature
+    ├── ActionError              an action cannot be used
+    │   ├── ActionParseError     an action name does not parse
+    │   └── ActionNotExecutable  the action's preconditions do not hold in this state
+    └── RenderError              the offscreen renderer failed
+"""
+
+from __future__ import annotations
+
+
+class PwRayError(Exception):
+    """Root of every error pw_ray raises on purpose."""
+
+
+class ConfigError(PwRayError, ValueError):
+    """A configuration file or value is invalid."""
+
+
+class SceneError(PwRayError):
+    """A scene (MJCF model plus object registry) cannot be built."""
+
+
+class MJCFError(SceneError):
+    """MuJoCo's parser or compiler rejected a model."""
+
+
+class UnknownObjectError(SceneError, KeyError):
+    """An object name is not in the scene's registry."""
+
+    def __str__(self) -> str:  # KeyError would repr() the message
+        return str(self.args[0]) if self.args else ""
+
+
+class StateError(PwRayError):
+    """A serialized world state cannot be restored."""
+
+
+class StateFormatError(StateError):
+    """The bytes are not a well-formed pw_ray state (truncated, wrong types, missing fields)."""
+
+
+class StateVersionError(StateError):
+    """The state was written by an unsupported state format version."""
+
+
+class StateMismatchError(StateError):
+    """The state belongs to another model, MuJoCo build or state signature."""
+
+
+class ActionError(PwRayError):
+    """An action cannot be used."""
+
+
+class ActionParseError(ActionError, ValueError):
+    """An action name does not parse."""
+
+
+class ActionNotExecutable(ActionError):
+    """The action's preconditions do not hold in the given state."""
+
+
+class RenderError(PwRayError):
+    """The offscreen renderer failed (no GL context, size too large, ...)."""

@@ -1,0 +1,100 @@
+"""The agent camera pose ``p``: a level position plus yaw and pitch.
+
+The camera rig is a mocap body, so the pose is also inside the MuJoCo state ``s``; keeping
+``p`` as (position, yaw, pitch) makes camera actions exact (15 + -15 == 0 in floating point)
+and lets moves stay level whatever the pitch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Decimal places positions are rounded to after a move, so that a move and its reverse
+#: return to bit-identical positions despite cos/sin rounding.
+POSITION_DECIMALS = 9
+
+
+@dataclass(frozen=True)
+class CameraPose:
+    """Camera position (metres, world frame), yaw about +z and pitch (degrees, + looks up).
+
+    Yaw 0 looks along +x; yaw 90 looks along +y.
+    """
+
+    pos: tuple[float, float, float]
+    yaw: float = 0.0
+    pitch: float = 0.0
+
+    def forward(self) -> np.ndarray:
+        """Level unit vector the camera faces."""
+        rad = math.radians(self.yaw)
+        return np.array([math.cos(rad), math.sin(rad), 0.0])
+
+    def left(self) -> np.ndarray:
+        """Level unit vector to the camera's left."""
+        rad = math.radians(self.yaw)
+        return np.array([-math.sin(rad), math.cos(rad), 0.0])
+
+    def quat(self) -> np.ndarray:
+        """Orientation of the rig body (w, x, y, z): yaw about z, then pitch about the body's y."""
+        half_yaw = math.radians(self.yaw) / 2
+        half_pitch = -math.radians(self.pitch) / 2  # rotating about +y tilts +x downwards
+        qz = np.array([math.cos(half_yaw), 0.0, 0.0, math.sin(half_yaw)])
+        qy = np.array([math.cos(half_pitch), 0.0, math.sin(half_pitch), 0.0])
+        return _quat_mul(qz, qy)
+
+    def moved(self, delta: np.ndarray) -> CameraPose:
+        pos = tuple(round(float(a + b), POSITION_DECIMALS) for a, b in zip(self.pos, delta, strict=True))
+        return CameraPose(pos=(pos[0], pos[1], pos[2]), yaw=self.yaw, pitch=self.pitch)
+
+    def turned(self, dyaw: float = 0.0, dpitch: float = 0.0) -> CameraPose:
+        yaw = self.yaw + dyaw
+        # keep yaw in (-180, 180] so equal headings have equal numbers
+        while yaw > 180.0:
+            yaw -= 360.0
+        while yaw <= -180.0:
+            yaw += 360.0
+        return CameraPose(pos=self.pos, yaw=yaw, pitch=self.pitch + dpitch)
+
+    def to_dict(self) -> dict[str, object]:
+        return {"pos": list(self.pos), "yaw": self.yaw, "pitch": self.pitch}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, object]) -> CameraPose:
+        pos = data["pos"]
+        if not isinstance(pos, (list, tuple)) or len(pos) != 3:
+            raise ValueError(f"camera 'pos' must be 3 numbers, got {pos!r}")
+        yaw = data.get("yaw", 0.0)
+        pitch = data.get("pitch", 0.0)
+        if not isinstance(yaw, (int, float)) or not isinstance(pitch, (int, float)):
+            raise ValueError(f"camera 'yaw' and 'pitch' must be numbers, got {yaw!r}, {pitch!r}")
+        return cls(pos=(float(pos[0]), float(pos[1]), float(pos[2])), yaw=float(yaw), pitch=float(pitch))
+
+    @classmethod
+    def looking_at(cls, pos: tuple[float, float, float], target: tuple[float, float, float]) -> CameraPose:
+        """A pose at ``pos`` facing ``target``."""
+        d = np.asarray(target, dtype=float) - np.asarray(pos, dtype=float)
+        yaw = math.degrees(math.atan2(d[1], d[0]))
+        pitch = math.degrees(math.atan2(d[2], math.hypot(d[0], d[1])))
+        return cls(pos=pos, yaw=round(yaw, 6), pitch=round(pitch, 6))
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
+
+
+#: Orientation of the camera inside the rig body: MuJoCo cameras look along their -z with +y
+#: up; the rig's +x is forward and +z up, so camera x = -rig y, camera y = rig z, camera z = -rig x.
+CAMERA_IN_RIG_QUAT = (0.5, 0.5, -0.5, -0.5)

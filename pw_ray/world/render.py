@@ -1,0 +1,103 @@
+"""Offscreen rendering of the agent camera: RGB, depth and registry-labelled segmentation.
+
+A MuJoCo renderer is bound to the thread that created it, so a :class:`SceneRenderer` must be
+used and closed on one thread (a simulator actor is a single-threaded process).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from pw_ray.config import RenderConfig
+from pw_ray.errors import RenderError
+from pw_ray.world.camera import CameraPose
+from pw_ray.world.imaging import encode_png
+from pw_ray.world.scene import Scene
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """What the agent camera sees. ``segmentation`` holds indices into ``labels``."""
+
+    rgb: np.ndarray
+    camera: CameraPose
+    labels: tuple[str, ...]
+    depth: np.ndarray | None = field(default=None, repr=False)
+    segmentation: np.ndarray | None = field(default=None, repr=False)
+
+    def mask(self, name: str) -> np.ndarray:
+        """Boolean mask of the pixels showing registry object ``name``."""
+        if self.segmentation is None:
+            raise RenderError("this observation was rendered without the 'segmentation' channel")
+        try:
+            index = self.labels.index(name)
+        except ValueError:
+            raise RenderError(f"{name!r} is not a registry object of this scene (labels: {self.labels[1:]})") from None
+        if index == 0:
+            raise RenderError("the empty label is background, not an object")
+        return self.segmentation == index
+
+    def visible_pixels(self) -> dict[str, int]:
+        """Pixel count of every registry object that is visible."""
+        if self.segmentation is None:
+            raise RenderError("this observation was rendered without the 'segmentation' channel")
+        counts = np.bincount(self.segmentation.ravel(), minlength=len(self.labels))
+        return {self.labels[i]: int(c) for i, c in enumerate(counts) if i and c}
+
+    def png(self) -> bytes:
+        return encode_png(self.rgb)
+
+
+class SceneRenderer:
+    """One mujoco.Renderer for one scene, created lazily and closed explicitly."""
+
+    def __init__(self, scene: Scene, config: RenderConfig) -> None:
+        self._scene = scene
+        self._config = config
+        self._renderer: mujoco.Renderer | None = None
+
+    def _ensure(self) -> mujoco.Renderer:
+        if self._renderer is None:
+            cfg = self._config
+            try:
+                renderer = mujoco.Renderer(self._scene.model, height=cfg.height, width=cfg.width)
+            except Exception as exc:  # mujoco raises ValueError / RuntimeError / GL errors
+                raise RenderError(
+                    f"cannot create a {cfg.width}x{cfg.height} renderer for scene {self._scene.name!r} "
+                    f"(is MUJOCO_GL=egl and Mesa's EGL installed?): {exc}"
+                ) from exc
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = cfg.shadows
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = cfg.reflections
+            self._renderer = renderer
+        return self._renderer
+
+    def render(self, data: mujoco.MjData, camera: CameraPose, channels: tuple[str, ...]) -> Observation:
+        renderer = self._ensure()
+        renderer.update_scene(data, camera=self._scene.camera_id)
+        rgb = renderer.render().copy()
+        depth = seg = None
+        if "depth" in channels:
+            renderer.enable_depth_rendering()
+            depth = renderer.render().copy()
+            renderer.disable_depth_rendering()
+        if "segmentation" in channels:
+            renderer.enable_segmentation_rendering()
+            raw = renderer.render()
+            renderer.disable_segmentation_rendering()
+            seg = self._labels(raw)
+        return Observation(rgb=rgb, camera=camera, labels=self._scene.labels, depth=depth, segmentation=seg)
+
+    def _labels(self, raw: np.ndarray) -> np.ndarray:
+        ids, types = raw[..., 0], raw[..., 1]
+        is_geom = (types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
+        out = np.zeros(ids.shape, dtype=np.uint16)
+        out[is_geom] = self._scene.geom_label[ids[is_geom]]
+        return out
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

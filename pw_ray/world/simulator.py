@@ -1,0 +1,451 @@
+"""The simulator: restore a state, list executable actions, act, settle and render.
+
+A :class:`Simulator` is plain Python and single-threaded (its renderer is bound to the thread
+that created it). It holds one ``MjData``; every call restores the parent state from bytes
+first, so the same parent bytes and action always give byte-identical child bytes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Protocol
+
+import mujoco
+import numpy as np
+
+from pw_ray.config import RunConfig, WorldConfig
+from pw_ray.errors import ActionNotExecutable, ConfigError, PwRayError
+from pw_ray.world.actions import CAMERA_KINDS, PHYSICAL_KINDS, PUSH_DIRECTIONS, Action, Kind, camera_actions
+from pw_ray.world.camera import CameraPose
+from pw_ray.world.render import Observation, SceneRenderer
+from pw_ray.world.scene import ObjectInfo, ObjectSpec, Scene, geoms_aabb, load_scene
+from pw_ray.world.state import SIGNATURE, Interaction, WorldState, decode_state
+
+
+class SceneSource(Protocol):
+    """Anything that can build its scene: a task record, a built-in scene."""
+
+    @property
+    def allowed_actions(self) -> Sequence[str] | None: ...
+
+    def load_scene(self, config: WorldConfig) -> Scene: ...
+
+
+@dataclass(frozen=True)
+class ObjectState:
+    """Pose of a registry object after a transition."""
+
+    pos: tuple[float, float, float]
+    quat: tuple[float, float, float, float]
+    held: bool = False
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What a transition did besides the images."""
+
+    action: str | None
+    objects: Mapping[str, ObjectState]
+    settle_steps: int = 0
+    at_rest: bool = True
+    sim_time: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class Transition:
+    """Result of :meth:`Simulator.reset` or :meth:`Simulator.step`."""
+
+    state: bytes
+    observation: Observation
+    info: StepInfo
+    frames: tuple[Observation, ...] = field(default=())
+    """Intermediate frames of a physical action (the last is the post-action observation)."""
+
+
+def parse_allowed(allowed: Iterable[str] | None) -> frozenset[Kind]:
+    """Action kinds from names: ``camera`` (all camera actions), a kind such as ``pick_up``, or ``all``."""
+    if allowed is None:
+        return frozenset(Kind)
+    kinds: set[Kind] = set()
+    for item in allowed:
+        if item == "all":
+            kinds.update(Kind)
+        elif item == "camera":
+            kinds.update(CAMERA_KINDS)
+        else:
+            try:
+                kinds.add(Kind(item))
+            except ValueError:
+                choices = ", ".join(["all", "camera"] + [k.value for k in Kind])
+                raise ConfigError(f"unknown action kind {item!r} in allowed actions (choose from {choices})") from None
+    return frozenset(kinds)
+
+
+class Simulator:
+    """One MuJoCo world for one scene. Use as a context manager or call :meth:`close`."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        config: WorldConfig | RunConfig | None = None,
+        *,
+        allowed_actions: Iterable[str] | None = None,
+    ) -> None:
+        if isinstance(config, RunConfig):
+            config = config.world
+        self.config: WorldConfig = config or WorldConfig()
+        self.scene = scene
+        self.model = scene.model
+        self.data = mujoco.MjData(scene.model)
+        self.allowed = parse_allowed(allowed_actions)
+        self._state_size = mujoco.mj_stateSize(self.model, SIGNATURE)
+        self._renderer = SceneRenderer(scene, self.config.render)
+
+    # -- construction ----------------------------------------------------------------------
+
+    @classmethod
+    def for_task(cls, task: SceneSource, config: WorldConfig | RunConfig | None = None) -> Simulator:
+        """A simulator for a task record (or any :class:`SceneSource`)."""
+        world = config.world if isinstance(config, RunConfig) else (config or WorldConfig())
+        return cls(task.load_scene(world), world, allowed_actions=task.allowed_actions)
+
+    @classmethod
+    def for_scene(
+        cls,
+        scene: Scene | str | Path,
+        registry: Iterable[ObjectSpec | Mapping[str, Any]] | None = None,
+        config: WorldConfig | RunConfig | None = None,
+        *,
+        allowed_actions: Iterable[str] | None = None,
+        **scene_options: Any,
+    ) -> Simulator:
+        """A simulator for a bare scene: a :class:`Scene`, a built-in scene id, MJCF text or a file path."""
+        world = config.world if isinstance(config, RunConfig) else (config or WorldConfig())
+        if isinstance(scene, Scene):
+            return cls(scene, world, allowed_actions=allowed_actions)
+        if isinstance(scene, str) and "<" not in scene:
+            from pw_ray.world.builtin import builtin_scene
+
+            source = builtin_scene(scene)
+            return cls(source.load_scene(world), world, allowed_actions=allowed_actions or source.allowed_actions)
+        compiled = load_scene(scene, registry, camera=world.camera, **scene_options)
+        return cls(compiled, world, allowed_actions=allowed_actions)
+
+    def close(self) -> None:
+        """Release the renderer (its GL context)."""
+        self._renderer.close()
+
+    def __enter__(self) -> Simulator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- public API ------------------------------------------------------------------------
+
+    def reset(self) -> Transition:
+        """The scene's initial state, settled to rest, and the start view."""
+        mujoco.mj_resetData(self.model, self.data)
+        p = self.scene.start_camera
+        self._set_camera(p)
+        _, steps, at_rest = self._settle(None, p, keep_frames=False)
+        ws = self._capture(Interaction(), p)
+        return self._transition(ws, None, steps=steps, at_rest=at_rest)
+
+    def restore(self, state: bytes) -> WorldState:
+        """Load ``state`` into this simulator's MjData (validated) and run ``mj_forward``."""
+        ws = decode_state(state, self.scene.fingerprint, self._state_size, self.scene.objects)
+        mujoco.mj_setState(self.model, self.data, ws.s, SIGNATURE)
+        mujoco.mj_forward(self.model, self.data)
+        return ws
+
+    def observe(self, state: bytes) -> Observation:
+        """Render ``state`` without acting."""
+        ws = self.restore(state)
+        return self._renderer.render(self.data, ws.p, self.config.render.channels)
+
+    def actions(self, state: bytes) -> list[Action]:
+        """The executable actions in ``state``, in a stable order (camera first)."""
+        ws = self.restore(state)
+        return [a for a in self._candidates() if self._why_not(ws, a) is None]
+
+    def step(self, state: bytes, action: Action | str) -> Transition:
+        """Restore ``state``, apply ``action``, settle the physics and render the child."""
+        if isinstance(action, str):
+            action = Action.parse(action)
+        ws = self.restore(state)
+        reason = self._why_not(ws, action)
+        if reason is not None:
+            raise ActionNotExecutable(f"{action.name!r} is not executable in scene {self.scene.name!r}: {reason}")
+        if action.is_camera:
+            p = self._camera_target(ws.p, action.kind)
+            assert p is not None  # _why_not checked it
+            self._set_camera(p)
+            mujoco.mj_forward(self.model, self.data)
+            return self._transition(self._capture(ws.z, p), action.name)
+        z = self._apply_physical(ws, action)
+        frames, steps, at_rest = self._settle(z.held, ws.p)
+        child = self._capture(z, ws.p)
+        return self._transition(child, action.name, physical=True, frames=frames, steps=steps, at_rest=at_rest)
+
+    def decode(self, state: bytes) -> WorldState:
+        """Decode and validate ``state`` without touching the simulator."""
+        return decode_state(state, self.scene.fingerprint, self._state_size, self.scene.objects)
+
+    # -- internals -------------------------------------------------------------------------
+
+    def _candidates(self) -> list[Action]:
+        out = [a for a in camera_actions() if a.kind in self.allowed]
+        objs = list(self.scene.objects.values())
+        for kind in PHYSICAL_KINDS:
+            if kind not in self.allowed:
+                continue
+            for o in objs:
+                if kind is Kind.PLACE:
+                    out += [Action(kind, obj=o.name, target=t.name) for t in objs if t.name != o.name]
+                elif kind is Kind.PUT_INSIDE:
+                    out += [Action(kind, obj=o.name, target=t.name) for t in objs if t.spec.container]
+                elif kind is Kind.PUSH:
+                    out += [Action(kind, obj=o.name, direction=d) for d in PUSH_DIRECTIONS]
+                else:
+                    out.append(Action(kind, obj=o.name))
+        return out
+
+    def _why_not(self, ws: WorldState, action: Action) -> str | None:
+        """Why ``action`` is not executable in ``ws`` (``None`` when it is)."""
+        if action.kind not in self.allowed:
+            return f"action kind {action.kind.value!r} is not allowed here"
+        if action.is_camera:
+            if self._camera_target(ws.p, action.kind) is None:
+                return "the camera would leave the scene bounds or pass the pitch limit"
+            return None
+        obj = self.scene.object(action.obj or "")
+        held = ws.z.held
+        if action.kind is Kind.PICK_UP:
+            if held is not None:
+                return f"already holding {held!r}"
+            if not obj.spec.graspable:
+                return f"{obj.name!r} is not graspable"
+            above = self._resting_on(obj)
+            if above:
+                return f"{', '.join(above)} rests on {obj.name!r}"
+            return None
+        if action.kind is Kind.PUSH:
+            if held is not None:
+                return f"hands are not free (holding {held!r})"
+            if not obj.movable or obj.spec.slope:
+                return f"{obj.name!r} cannot be moved"
+            return None
+        # the rest put down the held object
+        if held != obj.name:
+            return f"not holding {obj.name!r}" + (f" (holding {held!r})" if held else " (holding nothing)")
+        if action.kind is Kind.PUT_BACK:
+            return None if ws.z.home is not None else "no recorded pick-up pose"
+        if action.kind is Kind.PUT_ON_SLOPE:
+            return None if self._slope() is not None else "the scene has no slope"
+        target = self.scene.object(action.target or "")
+        if target.name == obj.name:
+            return "an object cannot be placed on itself"
+        if action.kind is Kind.PLACE:
+            if target.spec.slope or target.spec.container:
+                return f"{target.name!r} is a {'slope' if target.spec.slope else 'container'}: use the matching action"
+            return None
+        if not target.spec.container:
+            return f"{target.name!r} is not a container"
+        olo, ohi = geoms_aabb(self.model, self.data, obj.geom_ids)
+        tlo, thi = geoms_aabb(self.model, self.data, target.geom_ids)
+        if np.any((ohi - olo)[:2] >= (thi - tlo)[:2]):
+            return f"{obj.name!r} is too large to fit inside {target.name!r}"
+        return None
+
+    def _camera_target(self, p: CameraPose, kind: Kind) -> CameraPose | None:
+        cam = self.config.camera
+        step = cam.move_step
+        moves = {
+            Kind.MOVE_FORWARD: p.forward() * step,
+            Kind.MOVE_BACKWARD: -p.forward() * step,
+            Kind.MOVE_LEFT: p.left() * step,
+            Kind.MOVE_RIGHT: -p.left() * step,
+            Kind.MOVE_UP: np.array([0.0, 0.0, step]),
+            Kind.MOVE_DOWN: np.array([0.0, 0.0, -step]),
+        }
+        if kind in moves:
+            moved = p.moved(moves[kind])
+            return moved if self.scene.in_bounds(moved.pos) else None
+        turn = cam.turn_step_deg
+        if kind is Kind.TURN_LEFT:
+            return p.turned(dyaw=turn)
+        if kind is Kind.TURN_RIGHT:
+            return p.turned(dyaw=-turn)
+        limit = cam.pitch_limit_deg
+        pitch = min(limit, p.pitch + turn) if kind is Kind.TURN_UP else max(-limit, p.pitch - turn)
+        if pitch == p.pitch:
+            return None
+        return replace(p, pitch=pitch)
+
+    def _set_camera(self, p: CameraPose) -> None:
+        mid = self.scene.rig_mocap_id
+        self.data.mocap_pos[mid] = p.pos
+        self.data.mocap_quat[mid] = p.quat()
+
+    def _resting_on(self, obj: ObjectInfo) -> list[str]:
+        """Movable registry objects in contact with ``obj`` and above its centre."""
+        geom_owner = {g: o for o in self.scene.objects.values() for g in o.geom_ids}
+        mine = set(obj.geom_ids)
+        z = self.data.xpos[obj.body_id][2]
+        above: set[str] = set()
+        for i in range(self.data.ncon):
+            c = self.data.contact[i]
+            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if a in mine and b in geom_owner:
+                    other = geom_owner[b]
+                    if other.name != obj.name and other.movable and self.data.xpos[other.body_id][2] > z:
+                        above.add(other.name)
+        return sorted(above)
+
+    def _slope(self) -> ObjectInfo | None:
+        return next((o for o in self.scene.objects.values() if o.spec.slope), None)
+
+    def _apply_physical(self, ws: WorldState, action: Action) -> Interaction:
+        obj = self.scene.object(action.obj or "")
+        assert obj.qpos_adr is not None and obj.dof_adr is not None
+        qpos, dof = obj.qpos_adr, obj.dof_adr
+        placements = dict(ws.z.placements)
+        if action.kind is Kind.PICK_UP:
+            home = tuple(float(v) for v in self.data.qpos[qpos : qpos + 7])
+            self._park(obj)
+            return Interaction(held=obj.name, home=home, placements=placements, flags=ws.z.flags)
+        if action.kind is Kind.PUSH:
+            sign = 1.0 if action.direction in ("forward", "left") else -1.0
+            axis = ws.p.forward() if action.direction in ("forward", "backward") else ws.p.left()
+            self.data.qvel[dof : dof + 3] = sign * axis * self.config.settle.push_speed
+            placements[obj.name] = f"pushed:{action.direction}"
+            return Interaction(held=None, placements=placements, flags=ws.z.flags)
+        # putting the held object down: its geoms are at the parking pose right now
+        lo, hi = geoms_aabb(self.model, self.data, obj.geom_ids)
+        body = self.data.xpos[obj.body_id]
+        offset = np.array([body[0] - (lo[0] + hi[0]) / 2, body[1] - (lo[1] + hi[1]) / 2, body[2] - lo[2]])
+        clearance = self.config.settle.drop_clearance
+        if action.kind is Kind.PUT_BACK:
+            assert ws.z.home is not None
+            self.data.qpos[qpos : qpos + 7] = ws.z.home
+            placements[obj.name] = "back"
+        elif action.kind is Kind.PUT_ON_SLOPE:
+            slope = self._slope()
+            assert slope is not None
+            point, tan = self._slope_drop_point(slope)
+            lift = math.hypot((hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2) * tan
+            self.data.qpos[qpos : qpos + 3] = point + offset + np.array([0.0, 0.0, clearance + lift])
+            placements[obj.name] = "slope"
+        else:
+            target = self.scene.object(action.target or "")
+            tlo, thi = geoms_aabb(self.model, self.data, target.geom_ids)
+            support = np.array([(tlo[0] + thi[0]) / 2, (tlo[1] + thi[1]) / 2, thi[2] + clearance])
+            self.data.qpos[qpos : qpos + 3] = support + offset
+            relation = "on" if action.kind is Kind.PLACE else "inside"
+            placements[obj.name] = f"{relation}:{target.name}"
+        self.data.qvel[dof : dof + 6] = 0.0
+        return Interaction(held=None, placements=placements, flags=ws.z.flags)
+
+    def _slope_drop_point(self, slope: ObjectInfo) -> tuple[np.ndarray, float]:
+        """A point near the top edge of the slope's upper face, and the face's gradient."""
+        boxes = [g for g in slope.geom_ids if self.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX]
+        if not boxes:
+            raise PwRayError(f"slope {slope.name!r} needs a box geom to define its surface")
+        g = boxes[0]
+        rot = self.data.geom_xmat[g].reshape(3, 3)
+        half = self.model.geom_size[g]
+        up_axis = int(np.argmax(np.abs(rot[2])))
+        normal = rot[:, up_axis] * np.sign(rot[2, up_axis])
+        others = [a for a in range(3) if a != up_axis]
+        face_center = self.data.geom_xpos[g] + normal * half[up_axis]
+        corners = [
+            face_center + su * rot[:, others[0]] * half[others[0]] + sv * rot[:, others[1]] * half[others[1]]
+            for su in (-1, 1)
+            for sv in (-1, 1)
+        ]
+        corners.sort(key=lambda c: float(c[2]))
+        high_edge = (corners[2] + corners[3]) / 2
+        point = 0.75 * high_edge + 0.25 * face_center
+        tan = math.hypot(normal[0], normal[1]) / max(normal[2], 1e-6)
+        return point, tan
+
+    def _park(self, obj: ObjectInfo) -> None:
+        assert obj.qpos_adr is not None and obj.dof_adr is not None and obj.parking is not None
+        self.data.qpos[obj.qpos_adr : obj.qpos_adr + 3] = obj.parking
+        self.data.qvel[obj.dof_adr : obj.dof_adr + 6] = 0.0
+
+    def _settle(
+        self, held: str | None, camera: CameraPose, *, keep_frames: bool = True
+    ) -> tuple[list[Observation], int, bool]:
+        """Step until at rest (or the cap), keeping evenly spaced frames; ends with mj_forward."""
+        cfg = self.config.settle
+        channels = self.config.render.frame_channels
+        held_obj = self.scene.object(held) if held else None
+        if held_obj is not None:
+            self._park(held_obj)
+        mujoco.mj_forward(self.model, self.data)
+        frames: list[tuple[int, Observation]] = []
+        stride = cfg.frame_every
+        calm = 0
+        steps = 0
+        at_rest = False
+        while steps < cfg.max_steps:
+            mujoco.mj_step(self.model, self.data)
+            steps += 1
+            if held_obj is not None:
+                self._park(held_obj)
+            speed = float(np.max(np.abs(self.data.qvel))) if self.model.nv else 0.0
+            calm = calm + 1 if speed < cfg.rest_velocity else 0
+            if steps >= cfg.min_steps and calm >= cfg.rest_steps:
+                at_rest = True
+                break
+            if keep_frames and steps % stride == 0:
+                if len(frames) >= cfg.max_frames - 1:
+                    # Keep the frames evenly spaced: drop every other one and halve the rate.
+                    frames = [f for f in frames if f[0] % (2 * stride) == 0]
+                    stride *= 2
+                if steps % stride == 0:
+                    mujoco.mj_forward(self.model, self.data)
+                    frames.append((steps, self._renderer.render(self.data, camera, channels)))
+        mujoco.mj_forward(self.model, self.data)
+        return [f for _, f in frames], steps, at_rest
+
+    def _capture(self, z: Interaction, p: CameraPose) -> WorldState:
+        s = np.empty(self._state_size)
+        mujoco.mj_getState(self.model, self.data, s, SIGNATURE)
+        omega = {
+            name: tuple(float(v) for v in (*self.data.xpos[o.body_id], *self.data.xquat[o.body_id]))
+            for name, o in self.scene.objects.items()
+        }
+        return WorldState(s=s, z=z, p=p, omega=omega)
+
+    def _transition(
+        self,
+        ws: WorldState,
+        action: str | None,
+        *,
+        physical: bool = False,
+        frames: Sequence[Observation] = (),
+        steps: int = 0,
+        at_rest: bool = True,
+    ) -> Transition:
+        obs = self._renderer.render(self.data, ws.p, self.config.render.channels)
+        objects = {
+            name: ObjectState(
+                pos=(pose[0], pose[1], pose[2]), quat=(pose[3], pose[4], pose[5], pose[6]), held=name == ws.z.held
+            )
+            for name, pose in ws.omega.items()
+        }
+        info = StepInfo(
+            action=action, objects=objects, settle_steps=steps, at_rest=at_rest, sim_time=float(self.data.time)
+        )
+        return Transition(
+            state=ws.encode(self.scene.fingerprint),
+            observation=obs,
+            info=info,
+            frames=(*frames, obs) if physical else (),
+        )

@@ -1,0 +1,152 @@
+"""The runtime state ξ = (s, z, p, ω) and its versioned msgpack encoding.
+
+``s`` is ``mj_getState(mjSTATE_INTEGRATION)`` (bit-exact on restore), stored with the names of
+the signature's components, the MuJoCo version and the model fingerprint, never the integer
+signature (its value changed between MuJoCo versions). ``z`` is the interaction state, ``p``
+the camera pose and ``ω`` the poses of the registry objects. Decoding validates every field
+and says which one is wrong.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import msgpack
+import mujoco
+import numpy as np
+
+from pw_ray.errors import StateFormatError, StateMismatchError, StateVersionError
+from pw_ray.world.camera import CameraPose
+
+STATE_FORMAT = "pw_ray.state"
+STATE_VERSION = 1
+SIGNATURE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def signature_names(signature: int = int(SIGNATURE)) -> list[str]:
+    """Names of the single-component flags contained in ``signature``, in bit order."""
+    names = []
+    for member_name, member in mujoco.mjtState.__members__.items():
+        value = int(member)
+        if value and value & (value - 1) == 0 and signature & value and member_name != "mjNSTATE":
+            names.append((value, member_name))
+    return [n for _, n in sorted(names)]
+
+
+SIGNATURE_NAMES = tuple(signature_names())
+
+
+@dataclass(frozen=True)
+class Interaction:
+    """``z``: what the agent's interactions have changed beyond the physics."""
+
+    held: str | None = None
+    """The object in the agent's hand, if any."""
+    home: tuple[float, ...] | None = None
+    """Pose (x, y, z, qw, qx, qy, qz) the held object was picked up from (for ``put back``)."""
+    placements: Mapping[str, str] = field(default_factory=dict)
+    """Last placement of each object the agent moved: ``on:<obj>``, ``inside:<obj>``, ``slope``, ``back``."""
+    flags: Mapping[str, Any] = field(default_factory=dict)
+    """Task-specific flags (msgpack-serializable values)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "held": self.held,
+            "home": list(self.home) if self.home is not None else None,
+            "placements": dict(sorted(self.placements.items())),
+            "flags": dict(sorted(self.flags.items())),
+        }
+
+
+@dataclass(frozen=True)
+class WorldState:
+    """ξ decoded: ``s`` as a float64 vector plus ``z``, ``p`` and ``ω``."""
+
+    s: np.ndarray
+    z: Interaction
+    p: CameraPose
+    omega: Mapping[str, tuple[float, ...]]
+    """Pose (x, y, z, qw, qx, qy, qz) of every registry object."""
+
+    def encode(self, fingerprint: str) -> bytes:
+        payload = {
+            "format": STATE_FORMAT,
+            "version": STATE_VERSION,
+            "mujoco": mujoco.__version__,
+            "model": fingerprint,
+            "signature": list(SIGNATURE_NAMES),
+            "s": np.ascontiguousarray(self.s, dtype="<f8").tobytes(),
+            "z": self.z.to_dict(),
+            "p": self.p.to_dict(),
+            "omega": {name: list(pose) for name, pose in self.omega.items()},
+        }
+        return msgpack.packb(payload, use_bin_type=True)
+
+
+def decode_state(blob: bytes, fingerprint: str, state_size: int, objects: Mapping[str, object]) -> WorldState:
+    """Decode and validate a state for the model with ``fingerprint``."""
+    if not isinstance(blob, (bytes, bytearray, memoryview)):
+        raise StateFormatError(f"state must be bytes, got {type(blob).__name__}")
+    try:
+        payload = msgpack.unpackb(bytes(blob), raw=False, strict_map_key=True)
+    except (msgpack.ExtraData, msgpack.FormatError, msgpack.StackError, ValueError, TypeError) as exc:
+        raise StateFormatError(f"state is truncated or not msgpack ({len(blob)} bytes): {exc}") from exc
+    if not isinstance(payload, dict) or payload.get("format") != STATE_FORMAT:
+        raise StateFormatError("bytes are not a pw_ray state (field 'format' missing or wrong)")
+    version = payload.get("version")
+    if version != STATE_VERSION:
+        raise StateVersionError(
+            f"state format version {version!r} is not supported (this pw_ray reads {STATE_VERSION})"
+        )
+    if payload.get("mujoco") != mujoco.__version__:
+        raise StateMismatchError(
+            f"field 'mujoco': state was written by MuJoCo {payload.get('mujoco')!r}, this process runs {mujoco.__version__}"
+        )
+    if payload.get("model") != fingerprint:
+        raise StateMismatchError(
+            f"field 'model': state belongs to model {payload.get('model')!r}, not to this scene's model {fingerprint!r}"
+        )
+    if payload.get("signature") != list(SIGNATURE_NAMES):
+        raise StateMismatchError(
+            f"field 'signature': state holds components {payload.get('signature')!r}, expected {list(SIGNATURE_NAMES)}"
+        )
+    raw_s = _field(payload, "s", bytes)
+    if len(raw_s) != 8 * state_size:
+        raise StateFormatError(f"field 's': {len(raw_s)} bytes, the model's state needs {8 * state_size}")
+    s = np.frombuffer(raw_s, dtype="<f8").astype(np.float64)
+
+    z_raw = _field(payload, "z", dict)
+    held = z_raw.get("held")
+    if held is not None and held not in objects:
+        raise StateFormatError(f"field 'z.held': {held!r} is not a registry object")
+    home = z_raw.get("home")
+    if home is not None and (not isinstance(home, list) or len(home) != 7):
+        raise StateFormatError("field 'z.home': expected 7 numbers")
+    z = Interaction(
+        held=held,
+        home=tuple(float(v) for v in home) if home is not None else None,
+        placements=dict(_field(z_raw, "placements", dict, "z.")),
+        flags=dict(_field(z_raw, "flags", dict, "z.")),
+    )
+    try:
+        p = CameraPose.from_dict(_field(payload, "p", dict))
+    except (KeyError, ValueError, TypeError) as exc:
+        raise StateFormatError(f"field 'p': {exc}") from exc
+    omega_raw = _field(payload, "omega", dict)
+    if set(omega_raw) != set(objects):
+        raise StateMismatchError(
+            f"field 'omega': objects {sorted(omega_raw)} do not match the scene's registry {sorted(objects)}"
+        )
+    omega = {name: tuple(float(v) for v in omega_raw[name]) for name in objects}
+    return WorldState(s=s, z=z, p=p, omega=omega)
+
+
+def _field(payload: dict[str, Any], key: str, kind: type, prefix: str = "") -> Any:
+    if key not in payload:
+        raise StateFormatError(f"field '{prefix}{key}' is missing")
+    value = payload[key]
+    if not isinstance(value, kind):
+        raise StateFormatError(f"field '{prefix}{key}': expected {kind.__name__}, got {type(value).__name__}")
+    return value

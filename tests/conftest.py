@@ -1,0 +1,40 @@
+"""Shared fixtures: small renders for speed and one 2-CPU local Ray cluster per session."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from pw_ray.config import RenderConfig, WorldConfig
+
+SMALL = WorldConfig(render=RenderConfig(width=96, height=72))
+
+
+@pytest.fixture(scope="session")
+def world_config() -> WorldConfig:
+    """Small renders (96x72): tests check behaviour, not pictures."""
+    return SMALL
+
+
+@pytest.fixture(scope="session")
+def ray_cluster() -> Iterator[object]:
+    """A 2-CPU local Ray cluster shared by every test of the session that needs one."""
+    ray = pytest.importorskip("ray")
+    if ray.is_initialized():
+        yield ray
+        return
+    ray.init(
+        num_cpus=2,
+        include_dashboard=False,
+        log_to_driver=False,
+        configure_logging=False,
+        runtime_env={"env_vars": {"MUJOCO_GL": os.environ["MUJOCO_GL"]}},
+    )
+    try:
+        yield ray
+    finally:
+        ray.shutdown()

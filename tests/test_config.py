@@ -1,0 +1,60 @@
+"""RunConfig: YAML loading, defaults, and errors that name the file and the key."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from pw_ray import RunConfig
+from pw_ray.errors import ConfigError
+
+
+def test_defaults_and_yaml(tmp_path: Path) -> None:
+    assert RunConfig().world.render.shadows is False
+    path = tmp_path / "run.yaml"
+    path.write_text("world:\n  render: {width: 160, height: 120}\n  camera: {move_step: 0.5}\n")
+    cfg = RunConfig.from_yaml(path)
+    assert (cfg.world.render.width, cfg.world.camera.move_step) == (160, 0.5)
+
+
+def test_unknown_key_names_file_and_key(tmp_path: Path) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text("world:\n  render:\n    widht: 160\n")
+    with pytest.raises(ConfigError, match=r"bad\.yaml: unknown key 'world\.render\.widht'"):
+        RunConfig.from_yaml(path)
+
+
+def test_bad_values_and_files(tmp_path: Path) -> None:
+    path = tmp_path / "neg.yaml"
+    path.write_text("world: {camera: {move_step: -1}}\n")
+    with pytest.raises(ConfigError, match=r"neg\.yaml: world\.camera\.move_step"):
+        RunConfig.from_yaml(path)
+    path.write_text("world: [1, 2\n")
+    with pytest.raises(ConfigError, match="invalid YAML"):
+        RunConfig.from_yaml(path)
+    with pytest.raises(ConfigError, match="cannot read"):
+        RunConfig.from_yaml(tmp_path / "missing.yaml")
+    with pytest.raises(ConfigError, match="channels must include 'rgb'"):
+        RunConfig.from_dict({"world": {"render": {"channels": ["depth"]}}})
+
+
+def test_every_field_is_documented() -> None:
+    def walk(model: type) -> list[str]:
+        missing = []
+        for name, field in model.model_fields.items():  # type: ignore[attr-defined]
+            if not field.description:
+                missing.append(f"{model.__name__}.{name}")
+            ann = field.annotation
+            if isinstance(ann, type) and hasattr(ann, "model_fields"):
+                missing += walk(ann)
+        return missing
+
+    assert walk(RunConfig) == []
+
+
+def test_shipped_world_configs_load_and_default_yaml_matches_the_code() -> None:
+    root = Path(__file__).resolve().parents[1] / "configs" / "world"
+    for path in sorted(root.glob("*.yaml")):
+        RunConfig.from_yaml(path)
+    assert RunConfig.from_yaml(root / "default.yaml") == RunConfig()
