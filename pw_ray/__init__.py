@@ -1,15 +1,33 @@
 """pw_ray: verifier-guided, multi-horizon test-time search for embodied reasoning, on Ray."""
 
 import os
+import sys
 
-# MuJoCo picks its GL backend when it is first imported; headless EGL is the default here.
-os.environ.setdefault("MUJOCO_GL", "egl")
-if os.environ["MUJOCO_GL"] == "egl":
+
+def _default_to_egl() -> None:
+    """Make headless EGL the GL backend unless the user chose one.
+
+    MuJoCo picks its backend when it is first imported; if it was imported before pw_ray with
+    no MUJOCO_GL set, it chose GLFW (which needs a display), so switch its renderer to EGL.
+    """
+    if "MUJOCO_GL" in os.environ:
+        return
+    os.environ["MUJOCO_GL"] = "egl"
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    if "mujoco" in sys.modules:
+        from mujoco import egl
+        from mujoco.rendering.classic import gl_context, renderer
 
-from pw_ray import errors
+        gl_context.GLContext = egl.GLContext
+        renderer.GLContext = egl.GLContext
+
+
+_default_to_egl()
+
+from pw_ray import errors, tasks
 from pw_ray.config import RunConfig
 from pw_ray.errors import PwRayError
+from pw_ray.tasks import load_tasks
 from pw_ray.world import Action, CameraPose, Observation, Simulator, Transition
 
 __version__ = "0.1.0"
@@ -24,4 +42,6 @@ __all__ = [
     "Transition",
     "__version__",
     "errors",
+    "load_tasks",
+    "tasks",
 ]

@@ -15,7 +15,8 @@ translated at the boundary (``raise ... from exc``) so callers need to catch onl
     ├── ActionError              an action cannot be used
     │   ├── ActionParseError     an action name does not parse
     │   └── ActionNotExecutable  the action's preconditions do not hold in this state
-    └── RenderError              the offscreen renderer failed
+    ├── RenderError              the offscreen renderer failed
+    └── TaskError                a task file or record is invalid (names file, record, field)
 """
 
 from __future__ import annotations
@@ -74,3 +75,7 @@ class ActionNotExecutable(ActionError):
 
 class RenderError(PwRayError):
     """The offscreen renderer failed (no GL context, size too large, ...)."""
+
+
+class TaskError(PwRayError):
+    """A task file or record is invalid; the message names the file, the record and the field."""

@@ -71,3 +71,21 @@ def test_rgb_only_config(world_config: WorldConfig) -> None:
     assert obs.depth is None and obs.segmentation is None
     with pytest.raises(RenderError, match="without the 'segmentation'"):
         obs.visible_pixels()
+
+
+def test_rendering_works_when_mujoco_was_imported_first() -> None:
+    """Importing mujoco before pw_ray (no MUJOCO_GL set) must still render headless."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import mujoco, pw_ray\n"
+        "from pw_ray.config import RenderConfig, WorldConfig\n"
+        "sim = pw_ray.Simulator.for_scene('tabletop', config=WorldConfig(render=RenderConfig(width=32, height=24)))\n"
+        "print(sim.reset().observation.rgb.shape)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "(24, 32, 3)"

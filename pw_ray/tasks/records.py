@@ -1,0 +1,244 @@
+"""ESI-Bench-compatible task records and their MuJoCo extension.
+
+A record has ESI-Bench's fields (``id, big_task, small_task, runner_task, scene, room, question,
+answer, answer_type, options_json, image_paths_json, metadata_json``); the ``*_json`` fields may
+be JSON strings (as in ESI's files) or already-decoded values. What pw_ray needs to build the
+MuJoCo world lives under ``metadata["mujoco"]`` (see :class:`MujocoSpec` and docs/tasks.md).
+Ground truth (``answer``) is never handed to an agent.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from pw_ray.config import WorldConfig
+from pw_ray.errors import TaskError
+from pw_ray.world.camera import CameraPose
+from pw_ray.world.scene import ObjectSpec, Scene, load_scene
+
+ANSWER_TYPES = ("choice", "count", "sequence", "yesno")
+BUILTIN_SCENE_PREFIX = "builtin:"
+
+
+class MujocoSpec(BaseModel):
+    """``metadata.mujoco``: how to build the task's MuJoCo world."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, use_attribute_docstrings=True)
+
+    scene: str = ""
+    """MJCF file path relative to the task file, or ``builtin:<scene id>``. Leave empty with ``mjcf``."""
+    mjcf: str = ""
+    """Inline MJCF text (generated tasks carry their scene this way)."""
+    objects: tuple[ObjectSpec, ...] = ()
+    """The object registry: name -> body, category, display name and flags."""
+    camera: dict[str, Any] | None = None
+    """Start camera pose: ``{pos: [x, y, z], yaw: deg, pitch: deg}``."""
+    camera_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
+    """Box the camera must stay inside: ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]``."""
+    actions: tuple[str, ...] = ("camera",)
+    """Allowed action kinds: ``camera``, ``all`` or kinds such as ``pick_up``, ``push``."""
+    targets: tuple[str, ...] = ()
+    """Registry names of the task-relevant objects (what the verifier should look for)."""
+    reference_images: tuple[str, ...] = ()
+    """Reference image files (relative to the task file) shown to every agent."""
+
+
+class TaskRecord(BaseModel):
+    """One question. Build with :func:`pw_ray.load_tasks` or :meth:`from_record`."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, use_attribute_docstrings=True)
+
+    id: str
+    """Unique record id."""
+    big_task: str
+    """ESI category, e.g. ``Perceptual Grounding``."""
+    small_task: str
+    """ESI subcategory, e.g. ``Partial Occlusion``."""
+    runner_task: str = ""
+    """ESI runner name (informational)."""
+    scene: str = ""
+    """ESI scene name (informational; the MuJoCo scene is ``metadata.mujoco``)."""
+    room: str = ""
+    """ESI room name (informational)."""
+    question: str
+    """The question text shown to agents."""
+    answer: Any = None
+    """Ground truth: text, a number as text, a list of acceptable sequences, or a dict of parts."""
+    answer_type: str = "choice"
+    """``choice``, ``count``, ``sequence`` or ``yesno``."""
+    options: Any = Field(default_factory=list)
+    """Options: a list, or a dict of labelled options (ESI ``options_json``)."""
+    image_paths: tuple[str, ...] = ()
+    """Images named by the record (ESI ``image_paths_json``)."""
+    metadata: dict[str, Any] = Field(default_factory=dict)
+    """Free-form metadata (ESI ``metadata_json``); ``metadata.mujoco`` builds the world."""
+    source: str = Field(default="", exclude=True)
+    """File the record came from (not serialized); relative paths resolve against it."""
+
+    @field_validator("id", mode="before")
+    @classmethod
+    def _id_as_text(cls, value: Any) -> Any:
+        return str(value) if isinstance(value, int) else value
+
+    @field_validator("answer_type")
+    @classmethod
+    def _known_type(cls, value: str) -> str:
+        if value not in ANSWER_TYPES:
+            raise ValueError(f"unknown answer_type {value!r} (allowed: {', '.join(ANSWER_TYPES)})")
+        return value
+
+    # -- construction from ESI-style dicts --------------------------------------------------
+
+    @classmethod
+    def from_record(cls, raw: Any, where: str, source: str | Path = "") -> TaskRecord:
+        """Validate one raw record; errors name ``where`` (file and line), the id and the field."""
+        if not isinstance(raw, dict):
+            raise TaskError(f"{where}: a task record must be a JSON object, got {type(raw).__name__}")
+        data = dict(raw)
+        rid = data.get("id", "?")
+        for esi, ours in (
+            ("options_json", "options"),
+            ("image_paths_json", "image_paths"),
+            ("metadata_json", "metadata"),
+        ):
+            if esi in data:
+                if ours in data:
+                    raise TaskError(f"{where}: record {rid}: give either {esi!r} or {ours!r}, not both")
+                data[ours] = _maybe_json(data.pop(esi), where, rid, esi)
+        if isinstance(data.get("answer"), str) and data["answer"][:1] in "[{":
+            data["answer"] = _maybe_json(data["answer"], where, rid, "answer")
+        try:
+            record = cls.model_validate({**data, "source": str(source)})
+        except ValidationError as exc:
+            problems = "; ".join(_describe(err) for err in exc.errors())
+            raise TaskError(f"{where}: record {rid}: {problems}") from exc
+        record.mujoco  # validate the extension now, not when the world is built  # noqa: B018
+        return record
+
+    # -- views --------------------------------------------------------------------------------
+
+    @property
+    def category(self) -> str:
+        return self.big_task
+
+    @property
+    def subcategory(self) -> str:
+        return self.small_task
+
+    @property
+    def mujoco(self) -> MujocoSpec | None:
+        """The MuJoCo extension, or ``None`` for a record without one (e.g. raw ESI-Bench)."""
+        raw = self.metadata.get("mujoco")
+        if raw is None:
+            return None
+        try:
+            return MujocoSpec.model_validate(raw)
+        except ValidationError as exc:
+            problems = "; ".join(_describe(err, prefix="metadata.mujoco.") for err in exc.errors())
+            raise TaskError(f"{self.source or '<record>'}: record {self.id}: {problems}") from exc
+
+    @property
+    def targets(self) -> tuple[str, ...]:
+        spec = self.mujoco
+        return spec.targets if spec else ()
+
+    @property
+    def allowed_actions(self) -> Sequence[str] | None:
+        spec = self.mujoco
+        return spec.actions if spec else None
+
+    def without_answer(self) -> TaskRecord:
+        """A copy with the ground truth removed: what agents may see."""
+        return self.model_copy(update={"answer": None})
+
+    def to_esi(self) -> dict[str, Any]:
+        """The record in ESI's on-disk shape (``*_json`` fields as JSON strings)."""
+        answer = self.answer if isinstance(self.answer, str) or self.answer is None else json.dumps(self.answer)
+        return {
+            "id": self.id,
+            "big_task": self.big_task,
+            "small_task": self.small_task,
+            "runner_task": self.runner_task,
+            "scene": self.scene,
+            "room": self.room,
+            "question": self.question,
+            "answer": answer,
+            "answer_type": self.answer_type,
+            "options_json": json.dumps(self.options),
+            "image_paths_json": json.dumps(list(self.image_paths)),
+            "metadata_json": json.dumps(self.metadata, sort_keys=True),
+        }
+
+    # -- the world ----------------------------------------------------------------------------
+
+    def load_scene(self, config: WorldConfig) -> Scene:
+        """Compile this task's MuJoCo scene (cached per process)."""
+        spec = self.mujoco
+        where = f"{self.source or '<record>'}: record {self.id}"
+        if spec is None:
+            raise TaskError(
+                f"{where}: scene {self.scene!r} has no MuJoCo counterpart (metadata.mujoco is missing); "
+                "see docs/tasks.md for how to attach an MJCF scene"
+            )
+        start = None
+        if spec.camera is not None:
+            try:
+                start = CameraPose.from_dict(spec.camera)
+            except (KeyError, ValueError, TypeError) as exc:
+                raise TaskError(f"{where}: metadata.mujoco.camera: {exc}") from exc
+        if spec.scene.startswith(BUILTIN_SCENE_PREFIX):
+            from pw_ray.world.builtin import builtin_scene
+
+            built = builtin_scene(spec.scene[len(BUILTIN_SCENE_PREFIX) :])
+            mjcf: str | Path = built.mjcf
+            objects: Sequence[ObjectSpec] = spec.objects or built.registry
+            start = start or built.start_camera
+        elif spec.mjcf:
+            mjcf, objects = spec.mjcf, spec.objects
+        elif spec.scene:
+            base = Path(self.source).parent if self.source else Path.cwd()
+            mjcf = (base / spec.scene).resolve()
+            if not mjcf.is_file():
+                raise TaskError(f"{where}: metadata.mujoco.scene: MJCF file {str(mjcf)!r} does not exist")
+            objects = spec.objects
+        else:
+            raise TaskError(f"{where}: metadata.mujoco needs 'scene' (a file or builtin:<id>) or 'mjcf'")
+        names = {o.name for o in objects}
+        unknown = [t for t in spec.targets if t not in names]
+        if unknown:
+            raise TaskError(f"{where}: metadata.mujoco.targets: {unknown} are not in the object registry")
+        return load_scene(
+            mjcf,
+            objects,
+            name=f"task {self.id}",
+            start_camera=start,
+            camera_bounds=spec.camera_bounds,
+            camera=config.camera,
+        )
+
+
+def _maybe_json(value: Any, where: str, rid: Any, field: str) -> Any:
+    if not isinstance(value, str):
+        return value
+    if value.strip() == "":
+        return [] if field != "metadata_json" else {}
+    try:
+        return json.loads(value)
+    except json.JSONDecodeError as exc:
+        if field == "answer":
+            return value  # a plain-text answer that happens to start with a bracket
+        raise TaskError(f"{where}: record {rid}: field {field!r} is not valid JSON: {exc}") from exc
+
+
+def _describe(err: Any, prefix: str = "") -> str:
+    key = prefix + ".".join(str(p) for p in err["loc"])
+    if err["type"] == "extra_forbidden":
+        return f"unknown field {key!r}"
+    if err["type"] == "missing":
+        return f"field {key!r} is missing"
+    return f"field {key!r}: {err['msg']}"

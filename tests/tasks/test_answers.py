@@ -1,0 +1,160 @@
+"""Valid(): a table of tricky cases plus properties over arbitrary text and options."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from pw_ray.tasks import TaskRecord, parse_answer, score
+
+
+def task(answer_type: str = "choice", options: Any = None, answer: Any = None) -> TaskRecord:
+    return TaskRecord(
+        id="t",
+        big_task="C",
+        small_task="S",
+        question="?",
+        answer_type=answer_type,
+        options=options or [],
+        answer=answer,
+    )
+
+
+OCCLUSION = task(options=["pencil", "straw"], answer="pencil")
+BOXES = task(options=["large packing box", "medium packing box", "small packing box"])
+OILS = task(options=["bottle of baby oil", "bottle of hot sauce"])
+YESNO = task(options=["yes", "no"])
+COUNT_CHOICE = task(options=["0", "1", "3", "4"])
+COUNT_FREE = task(answer_type="count")
+COUNT_LETTERS = task(answer_type="count", options={"A": 0, "B": 1, "C": 2, "D": 3})
+STACK = task(answer_type="sequence", options=["coffee_bean_jar", "outline_tray", "refried_beans_can"])
+PARTS = task(options={"A": ["right", "left"], "C": ["left", "right"]})
+
+CASES = [
+    (OCCLUSION, "pencil", "pencil"),
+    (OCCLUSION, "  PENCIL. ", "pencil"),
+    (OCCLUSION, '"straw"', "straw"),
+    (OCCLUSION, "I think the occluded object is a straw.", "straw"),
+    (OCCLUSION, "B", "straw"),
+    (OCCLUSION, "(A)", "pencil"),
+    (OCCLUSION, "option b", "straw"),
+    (OCCLUSION, "Answer: A", "pencil"),
+    (OCCLUSION, "I think B", "straw"),
+    (OCCLUSION, "pencil or straw", None),
+    (OCCLUSION, "unknown", None),
+    (OCCLUSION, "I'm not sure, maybe pencil", None),
+    (OCCLUSION, "cannot determine from this view", None),
+    (OCCLUSION, "", None),
+    (OCCLUSION, "a banana", None),
+    (OCCLUSION, "pencils", None),
+    (BOXES, "the medium packing box", "medium packing box"),
+    (BOXES, "Medium_Packing_Box", "medium packing box"),
+    (BOXES, "packing box", None),
+    (BOXES, "large or small packing box", None),
+    (OILS, "The bottle of baby oil is closer.", "bottle of baby oil"),
+    (YESNO, "Yes, they are touching.", "yes"),
+    (YESNO, "no", "no"),
+    (YESNO, "NO.", "no"),
+    (YESNO, "yes and no", None),
+    (YESNO, "uncertain", None),
+    (COUNT_CHOICE, "3", "3"),
+    (COUNT_CHOICE, "There are three irons.", "3"),
+    (COUNT_CHOICE, "two", None),  # not among the options
+    (COUNT_CHOICE, "3 or 4", None),
+    (COUNT_CHOICE, "C", "3"),
+    (COUNT_FREE, "I count 12 cubes", "12"),
+    (COUNT_FREE, "none", "0"),
+    (COUNT_FREE, "3.5", None),
+    (COUNT_FREE, "no idea", None),
+    (COUNT_LETTERS, "2", "2"),
+    (COUNT_LETTERS, "D", "3"),
+    (
+        STACK,
+        "coffee_bean_jar, refried_beans_can, outline_tray",
+        ("coffee_bean_jar", "refried_beans_can", "outline_tray"),
+    ),
+    (
+        STACK,
+        "outline tray -> coffee bean jar -> refried beans can",
+        ("outline_tray", "coffee_bean_jar", "refried_beans_can"),
+    ),
+    (
+        STACK,
+        '["refried_beans_can", "outline_tray", "coffee_bean_jar"]',
+        ("refried_beans_can", "outline_tray", "coffee_bean_jar"),
+    ),
+    (
+        STACK,
+        "From top to bottom: outline tray, refried beans can, coffee bean jar",
+        ("coffee_bean_jar", "refried_beans_can", "outline_tray"),
+    ),
+    (STACK, "coffee_bean_jar, outline_tray", None),  # not a permutation
+    (STACK, "coffee_bean_jar, outline_tray, outline_tray, refried_beans_can", None),
+    (PARTS, '{"answer_A": "right", "answer_C": "left"}', {"A": "right", "C": "left"}),
+    (PARTS, "A: left; C: right", {"A": "left", "C": "right"}),
+    (PARTS, "A: left", None),
+]
+
+
+@pytest.mark.parametrize(("t", "text", "expected"), CASES)
+def test_tricky_cases(t: TaskRecord, text: str, expected: Any) -> None:
+    assert parse_answer(t, text) == expected
+
+
+def test_scoring_compares_normalized_answers() -> None:
+    assert score(OCCLUSION, parse_answer(OCCLUSION, "It's the pencil"))
+    assert not score(OCCLUSION, parse_answer(OCCLUSION, "straw"))
+    assert not score(OCCLUSION, None)
+    stack = STACK.model_copy(update={"answer": [["coffee_bean_jar", "refried_beans_can", "outline_tray"]]})
+    assert score(stack, parse_answer(stack, "coffee bean jar, refried beans can, outline tray"))
+    parts = PARTS.model_copy(update={"answer": {"answer_A": "right", "answer_C": "left"}})
+    assert score(parts, parse_answer(parts, "A: right, C: left"))
+    assert not score(parts, parse_answer(parts, "A: left, C: left"))
+
+
+# words the answer texts below use themselves cannot be options
+RESERVED = {"the", "then", "and", "top", "bottom", "from", "down", "option", "answer", "believe", "none", "not", "sure"}
+option_words = st.text(alphabet="abcdefghijklmnopqrstuvwxyz", min_size=3, max_size=8).filter(
+    lambda w: w not in RESERVED
+)
+option_lists = st.lists(option_words, min_size=2, max_size=5, unique=True).filter(
+    lambda opts: not any(a != b and a in b for a in opts for b in opts)
+)
+
+
+@given(st.text(max_size=200), st.sampled_from([OCCLUSION, BOXES, YESNO, COUNT_CHOICE, COUNT_FREE, STACK, PARTS]))
+def test_never_raises_on_arbitrary_text(text: str, t: TaskRecord) -> None:
+    result = parse_answer(t, text)
+    assert result is None or isinstance(result, (str, tuple, dict))
+
+
+@given(option_lists, st.data())
+def test_every_option_parses_to_itself_in_any_wrapping(options: list[str], data: st.DataObject) -> None:
+    t = task(options=options)
+    pick = data.draw(st.sampled_from(options))
+    wrapper = data.draw(st.sampled_from(["{}", "{}.", '"{}"', "The answer is {}.", "  {}  ", "I believe it is the {}"]))
+    text = wrapper.format(pick.upper() if data.draw(st.booleans()) else pick)
+    if any(word in text.lower() for word in ("unknown", "unsure", "unclear")):
+        return
+    assert parse_answer(t, text) == pick
+    label = chr(ord("A") + options.index(pick))
+    assert parse_answer(t, f"option {label}") == pick
+
+
+@given(option_lists, st.randoms())
+def test_any_permutation_parses_as_a_sequence(options: list[str], rnd: Any) -> None:
+    order = list(options)
+    rnd.shuffle(order)
+    t = task(answer_type="sequence", options=options)
+    for sep in (", ", " -> ", " then ", "\n"):
+        assert parse_answer(t, sep.join(order)) == tuple(order)
+    assert parse_answer(t, json.dumps(order)) == tuple(order)
+
+
+@given(st.integers(min_value=0, max_value=1000))
+def test_counts_in_digits(n: int) -> None:
+    assert parse_answer(COUNT_FREE, f"I see {n} of them") == str(n)
