@@ -21,6 +21,7 @@ DEFAULT = WorldConfig()
 
 def test_sizes_and_mini_subset() -> None:
     per_sub = Counter((t.big_task, t.small_task) for t in FULL)
+    assert len(per_sub) >= 8 and len({big for big, _ in per_sub}) >= 5
     assert all(n >= INSTANCES_PER_SUBCATEGORY for n in per_sub.values())
     mini = load_tasks("builtin:mini")
     assert Counter((t.big_task, t.small_task) for t in mini) == dict.fromkeys(per_sub, 2)
@@ -49,6 +50,29 @@ def test_occluded_object_is_hidden_in_the_start_view(task) -> None:  # type: ign
     assert "hidden_object" not in visible and "decoy" in visible
 
 
+def _hidden_targets(task) -> set[str]:  # type: ignore[no-untyped-def]
+    with Simulator.for_task(task, DEFAULT) as sim:
+        visible = sim.reset().observation.visible_pixels()
+    return {name for name in task.targets if name not in visible}
+
+
+#: subcategory -> which targets must be hidden in the start view (None: at least one of them)
+MUST_HIDE = {
+    "Rigid Containment": {"item"},
+    "Stacking & Stability": None,
+    "Spatial Distance": {"reference"},
+    "Dimensional Size": None,
+}
+
+
+@pytest.mark.parametrize("task", [t for t in FULL if t.small_task in MUST_HIDE], ids=lambda t: t.id)
+def test_deciding_object_is_hidden_in_the_start_view(task) -> None:  # type: ignore[no-untyped-def]
+    hidden = _hidden_targets(task)
+    required = MUST_HIDE[task.small_task]
+    assert hidden and (required is None or required <= hidden)
+    assert len(hidden) < len(task.targets)  # the others are in view
+
+
 @pytest.mark.parametrize("task", [t for t in FULL if t.small_task == "Counting w Occlusion"], ids=lambda t: t.id)
 def test_some_counted_objects_are_hidden_in_the_start_view(task) -> None:  # type: ignore[no-untyped-def]
     with Simulator.for_task(task, DEFAULT) as sim:
@@ -65,3 +89,44 @@ def test_contact_truth_matches_the_simulator(task, world_config: WorldConfig) ->
         b = sim.scene.objects["object_b"].geom_ids[0]
         distance = mujoco.mj_geomDistance(sim.model, sim.data, a, b, 0.1, np.zeros(6))
     assert (distance < 0.002) == (task.answer == "yes"), distance
+
+
+@pytest.mark.parametrize("task", [t for t in FULL if t.small_task == "Inclined Plane"], ids=lambda t: t.id)
+def test_only_the_answer_block_slides_down_the_ramp(task, world_config: WorldConfig) -> None:  # type: ignore[no-untyped-def]
+    slid = []
+    with Simulator.for_task(task, world_config) as sim:
+        root = sim.reset()
+        for block in ("block_1", "block_2"):
+            held = sim.step(root.state, f"pick_up {block}")
+            on_ramp = sim.step(held.state, f"put {block} on slope")
+            assert on_ramp.info.at_rest
+            if on_ramp.info.objects[block].pos[2] < 0.8:  # back on the table top (0.75)
+                slid.append(sim.scene.objects[block].spec.display_name)
+    assert slid == [task.answer]
+
+
+@pytest.mark.parametrize("task", [t for t in FULL if t.small_task == "Rigid Containment"], ids=lambda t: t.id)
+def test_answer_box_is_the_smallest_that_fits(task, world_config: WorldConfig) -> None:  # type: ignore[no-untyped-def]
+    from pw_ray.world.scene import geoms_aabb
+
+    with Simulator.for_task(task, world_config) as sim:
+        sim.reset()
+        item_lo, item_hi = geoms_aabb(sim.model, sim.data, sim.scene.objects["item"].geom_ids)
+        need = float(max(item_hi[:2] - item_lo[:2]))
+        inner = {}
+        for info in sim.scene.objects.values():
+            if info.spec.container:
+                lo, hi = geoms_aabb(sim.model, sim.data, info.geom_ids)
+                inner[info.spec.display_name] = float(min(hi[:2] - lo[:2])) - 2 * 0.016
+    fitting = {name: size for name, size in inner.items() if size > need}
+    assert len(fitting) == 2 and min(fitting, key=fitting.__getitem__) == task.answer
+
+
+@pytest.mark.parametrize("task", [t for t in FULL if t.small_task == "Spatial Distance"], ids=lambda t: t.id)
+def test_distance_truth_matches_the_simulator(task, world_config: WorldConfig) -> None:  # type: ignore[no-untyped-def]
+    with Simulator.for_task(task, world_config) as sim:
+        objects = sim.reset().info.objects
+    ref = np.array(objects["reference"].pos[:2])
+    da, db = (float(np.linalg.norm(np.array(objects[n].pos[:2]) - ref)) for n in ("object_a", "object_b"))
+    names = {o["name"]: o.get("display_name") for o in task.metadata["mujoco"]["objects"]}
+    assert task.answer == (names["object_a"] if da < db else names["object_b"])
