@@ -111,7 +111,7 @@ def _partial_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
         table()
         + _screen("screen", 0.15, 0.0, 0.15, 0.16)
         + _body("hidden_object", str(target_shape), size, COLOURS[t_col], tx, ty)
-        + _body("decoy", str(decoy_shape), size, COLOURS[d_col], dx, dy)
+        + _body("other_object", str(decoy_shape), size, COLOURS[d_col], dx, dy)
     )
     options = [str(target_shape), str(decoy_shape)]
     rng.shuffle(options)
@@ -129,7 +129,7 @@ def _partial_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
                     "display_name": "hidden object",
                     "graspable": True,
                 },
-                {"name": "decoy", "category": str(decoy_shape), "graspable": True},
+                {"name": "other_object", "category": str(decoy_shape), "graspable": True},
                 {"name": "screen", "category": "screen"},
                 {"name": "table", "category": "table"},
             ],
@@ -155,18 +155,16 @@ def _counting_with_occlusion(rng: np.random.Generator, index: int) -> dict[str, 
         {"name": "screen", "category": "screen"},
         {"name": "table", "category": "table"},
     ]
-    targets = []
-    for i in range(total):
-        x, y = back.pop() if i < hidden else front.pop()
-        name = f"{colour}_cube_{i}"
-        parts.append(_body(name, "cube", 0.025, COLOURS[colour], x, y))
-        objects.append({"name": name, "category": f"{colour} cube", "graspable": True})
+    cubes = [(colour, back.pop() if i < hidden else front.pop()) for i in range(total)]
+    cubes += [(str(rng.choice(others)), front.pop()) for _ in range(int(rng.integers(1, 4)))]
+    # neutral names in shuffled order: neither the names nor the number of targets give the count away
+    targets: list[str] = []
+    for i in rng.permutation(len(cubes)):
+        cube_colour, (x, y) = cubes[int(i)]
+        name = f"cube_{len(targets)}"
+        parts.append(_body(name, "cube", 0.025, COLOURS[cube_colour], x, y))
+        objects.append({"name": name, "category": f"{cube_colour} cube", "graspable": True})
         targets.append(name)
-    for j in range(int(rng.integers(1, 4))):
-        x, y = front.pop()
-        name = f"other_cube_{j}"
-        parts.append(_body(name, "cube", 0.025, COLOURS[str(rng.choice(others))], x, y))
-        objects.append({"name": name, "category": "cube", "graspable": True})
     return {
         "question": f"How many {colour} cubes are on the table?",
         "answer": str(total),

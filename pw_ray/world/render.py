@@ -6,6 +6,7 @@ used and closed on one thread (a simulator actor is a single-threaded process).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import mujoco
@@ -18,15 +19,31 @@ from pw_ray.world.imaging import encode_png
 from pw_ray.world.scene import Scene
 
 
+@dataclass(frozen=True)
+class SeenObject:
+    """What recognising a visible object tells an agent: its category and display name."""
+
+    category: str
+    display_name: str
+
+
 @dataclass(frozen=True, eq=False)
 class Observation:
-    """What the agent camera sees. ``segmentation`` holds indices into ``labels``."""
+    """What the agent camera sees. ``segmentation`` holds indices into ``labels``.
+
+    ``seen`` describes only the registry objects visible in this image, so an agent learns an
+    object's category by seeing it, as a vision model would, and never from the registry.
+    """
 
     rgb: np.ndarray
     camera: CameraPose
     labels: tuple[str, ...]
     depth: np.ndarray | None = field(default=None, repr=False)
     segmentation: np.ndarray | None = field(default=None, repr=False)
+    fovy: float = 45.0
+    """Vertical field of view of the camera, degrees."""
+    seen: Mapping[str, SeenObject] = field(default_factory=dict, repr=False)
+    """Category and display name of each registry object visible in this image."""
 
     def mask(self, name: str) -> np.ndarray:
         """Boolean mask of the pixels showing registry object ``name``."""
@@ -88,7 +105,22 @@ class SceneRenderer:
             raw = renderer.render()
             renderer.disable_segmentation_rendering()
             seg = self._labels(raw)
-        return Observation(rgb=rgb, camera=camera, labels=self._scene.labels, depth=depth, segmentation=seg)
+        seen = {}
+        if seg is not None:
+            present = np.flatnonzero(np.bincount(seg.ravel(), minlength=len(self._scene.labels)))
+            for index in present:
+                if index:
+                    spec = self._scene.objects[self._scene.labels[index]].spec
+                    seen[spec.name] = SeenObject(category=spec.category, display_name=spec.display_name)
+        return Observation(
+            rgb=rgb,
+            camera=camera,
+            labels=self._scene.labels,
+            depth=depth,
+            segmentation=seg,
+            fovy=float(self._scene.model.cam_fovy[self._scene.camera_id]),
+            seen=seen,
+        )
 
     def _labels(self, raw: np.ndarray) -> np.ndarray:
         ids, types = raw[..., 0], raw[..., 1]

@@ -47,7 +47,7 @@ def test_ground_truth_is_a_valid_option() -> None:
 def test_occluded_object_is_hidden_in_the_start_view(task) -> None:  # type: ignore[no-untyped-def]
     with Simulator.for_task(task, DEFAULT) as sim:
         visible = sim.reset().observation.visible_pixels()
-    assert "hidden_object" not in visible and "decoy" in visible
+    assert "hidden_object" not in visible and "other_object" in visible
 
 
 def _hidden_targets(task) -> set[str]:  # type: ignore[no-untyped-def]
@@ -77,7 +77,10 @@ def test_deciding_object_is_hidden_in_the_start_view(task) -> None:  # type: ign
 def test_some_counted_objects_are_hidden_in_the_start_view(task) -> None:  # type: ignore[no-untyped-def]
     with Simulator.for_task(task, DEFAULT) as sim:
         visible = sim.reset().observation.visible_pixels()
-    seen = sum(1 for name in task.targets if name in visible)
+        colour = task.question.split()[2]
+        counted = [n for n, o in sim.scene.objects.items() if o.spec.category == f"{colour} cube"]
+    assert len(counted) == int(task.answer)
+    seen = sum(1 for name in counted if name in visible)
     assert 0 < seen < int(task.answer)
 
 

@@ -1,0 +1,108 @@
+"""The agent roles' contracts: what each agent is handed and what it returns.
+
+Agents receive exactly what a vision-language model would: the question, its options, the
+task-relevant object names (``targets``), reference images and the images of a route or of
+candidate branches (with depth and segmentation channels). They never receive ground truth;
+:meth:`Question.from_task` drops it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+from pw_ray.tasks.records import TaskRecord
+from pw_ray.world.render import Observation
+
+
+@dataclass(frozen=True)
+class Question:
+    """A task as agents see it: no answer."""
+
+    id: str
+    text: str
+    options: Any
+    answer_type: str
+    category: str
+    subcategory: str
+    targets: tuple[str, ...] = ()
+    reference_images: tuple[Observation, ...] = field(default=(), repr=False)
+
+    @classmethod
+    def from_task(cls, task: TaskRecord, reference_images: Sequence[Observation] = ()) -> Question:
+        return cls(
+            id=task.id,
+            text=task.question,
+            options=task.options,
+            answer_type=task.answer_type,
+            category=task.big_task,
+            subcategory=task.small_task,
+            targets=tuple(task.targets),
+            reference_images=tuple(reference_images),
+        )
+
+    @property
+    def option_texts(self) -> list[str]:
+        if isinstance(self.options, dict):
+            return [str(v) for v in self.options.values()]
+        return [str(v) for v in self.options or ()]
+
+
+@dataclass(frozen=True, eq=False)
+class View:
+    """One step of a route: the actions that led here, the post-action image, and for physical
+    actions the intermediate frames (evidence for the verifier only)."""
+
+    actions: tuple[str, ...]
+    observation: Observation
+    frames: tuple[Observation, ...] = ()
+
+    @property
+    def last_action(self) -> str | None:
+        return self.actions[-1] if self.actions else None
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    """A branch offered to the verifier: an id, its full action sequence and what it shows."""
+
+    id: str
+    view: View
+
+
+@dataclass(frozen=True)
+class AnswerReply:
+    """The answer agent's reply: free-text answer, confidence in [0, 1], reasoning."""
+
+    answer: str
+    confidence: float
+    reasoning: str = ""
+
+
+@dataclass(frozen=True)
+class ActiveReply:
+    """The Active policy's reply: the next action (or ``stop``) and its current answer."""
+
+    action: str
+    reasoning: str
+    answer: str
+    confidence: float
+
+
+class Verifier(Protocol):
+    """Ranks candidates: the returned list orders every candidate id, most informative first."""
+
+    async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]: ...
+
+
+class Answerer(Protocol):
+    """Answers from the route's post-action observations (one per depth) and the reference images."""
+
+    async def answer(self, question: Question, route: Sequence[View]) -> AnswerReply: ...
+
+
+class ActivePolicy(Protocol):
+    """Chooses one action from the current observation and the history (no lookahead)."""
+
+    async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply: ...

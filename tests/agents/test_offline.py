@@ -1,0 +1,144 @@
+"""Offline agents: honest perception, no ground truth, evidence-driven ranking and answers."""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pw_ray import Simulator
+from pw_ray.agents import (
+    Candidate,
+    OfflineActivePolicy,
+    OfflineAnswerer,
+    OfflineVerifier,
+    Question,
+    View,
+    perceive,
+)
+from pw_ray.config import WorldConfig
+from pw_ray.tasks import load_tasks, parse_answer, score
+from pw_ray.world import Transition
+
+MINI = load_tasks("builtin:mini")
+DEFAULT = WorldConfig()  # the agents' pixel thresholds are set for 320x240
+
+
+def _explore(sim: Simulator, root: Transition, want: str, depth: int = 3) -> Transition:
+    """Breadth-first over camera moves until ``want`` is visible (test helper, not an agent)."""
+    frontier = [root]
+    for _ in range(depth):
+        frontier = [
+            sim.step(t.state, a)
+            for t in frontier
+            for a in ("move_up", "move_left", "move_right", "turn_left", "turn_right")
+        ]
+        for t in frontier:
+            if want in t.observation.visible_pixels():
+                return t
+    pytest.fail(f"{want} never came into view")
+
+
+def test_back_projected_points_lie_on_the_object(world_config: WorldConfig) -> None:
+    xml = """<mujoco><worldbody><light pos="0 0 3"/><geom type="plane" size="3 3 .1"/>
+    <body name="ball" pos="0.6 0.1 0.2"><geom type="sphere" size=".1" rgba="1 0 0 1"/></body></worldbody></mujoco>"""
+    from pw_ray.world import CameraPose
+
+    with Simulator.for_scene(
+        xml, [{"name": "ball"}], config=DEFAULT, start_camera=CameraPose(pos=(-0.5, 0.0, 0.5), yaw=5.0, pitch=-12.0)
+    ) as sim:
+        obs = sim.reset().observation
+    ball = perceive(obs)["ball"]
+    radii = np.linalg.norm(ball.points - np.array([0.6, 0.1, 0.2]), axis=1)
+    assert ball.pixels > 500
+    assert np.abs(radii - 0.1).max() < 0.01
+
+
+def test_questions_carry_no_ground_truth() -> None:
+    task = MINI[0]
+    q = Question.from_task(task)
+    assert "answer" not in {f.name for f in dataclasses.fields(q)}
+    assert Question.from_task(task.without_answer()) == q
+
+
+def test_agents_run_on_tasks_whose_answers_were_removed() -> None:
+    answerer, verifier, policy = OfflineAnswerer(), OfflineVerifier(), OfflineActivePolicy()
+    for task in MINI:
+        blind = task.without_answer()
+        assert blind.answer is None
+        q = Question.from_task(blind)
+        with Simulator.for_task(blind, DEFAULT) as sim:
+            root = sim.reset()
+            history = [View((), root.observation)]
+            names = [a.name for a in sim.actions(root.state)]
+            cands = [
+                Candidate(str(i), View((n,), sim.step(root.state, n).observation)) for i, n in enumerate(names[:6])
+            ]
+            order = asyncio.run(verifier.rank(q, history, cands))
+            assert sorted(order) == sorted(c.id for c in cands)
+            reply = asyncio.run(answerer.answer(q, history))
+            assert 0.0 <= reply.confidence <= 1.0
+            move = asyncio.run(policy.act(q, history, names))
+            assert move.action in names or move.action == "stop"
+
+
+def test_occlusion_abstains_until_the_object_is_seen() -> None:
+    task = next(t for t in MINI if t.small_task == "Partial Occlusion")
+    q = Question.from_task(task.without_answer())
+    with Simulator.for_task(task, DEFAULT) as sim:
+        root = sim.reset()
+        start = OfflineAnswerer().answer_sync(q, [View((), root.observation)])
+        assert parse_answer(task, start.answer) is None and start.confidence < 0.5
+        seen = _explore(sim, root, "hidden_object")
+        reply = OfflineAnswerer().answer_sync(q, [View((), root.observation), View(("...",), seen.observation)])
+    assert score(task, parse_answer(task, reply.answer)) and reply.confidence > 0.5
+
+
+def test_verifier_prefers_the_branch_that_reveals_the_target() -> None:
+    task = next(t for t in MINI if t.small_task == "Partial Occlusion")
+    q = Question.from_task(task.without_answer())
+    with Simulator.for_task(task, DEFAULT) as sim:
+        root = sim.reset()
+        revealing = _explore(sim, root, "hidden_object")
+        others = [sim.step(root.state, a) for a in ("turn_left", "turn_right", "move_backward")]
+        cands = [Candidate(f"c{i}", View(("x",), t.observation)) for i, t in enumerate(others)]
+        cands.insert(1, Candidate("reveal", View(("x",), revealing.observation)))
+        order = OfflineVerifier().rank_sync(q, [View((), root.observation)], cands)
+    assert order[0] == "reveal"
+
+
+def test_count_is_not_trusted_while_part_of_the_table_is_unseen() -> None:
+    task = next(t for t in MINI if t.small_task == "Counting w Occlusion")
+    q = Question.from_task(task.without_answer())
+    with Simulator.for_task(task, DEFAULT) as sim:
+        root = sim.reset()
+        route = [View((), root.observation)]
+        state = root.state
+        for a in ("turn_left", "turn_right", "turn_left"):  # looking again from the same spot
+            child = sim.step(state, a)
+            route.append(View((a,), child.observation))
+            state = child.state
+        reply = OfflineAnswerer().answer_sync(q, route)
+    assert int(reply.answer) < int(task.answer)  # some cubes are behind the screen
+    assert reply.confidence < 0.8
+
+
+def test_active_policy_tries_the_slope_for_a_sliding_question() -> None:
+    task = next(t for t in MINI if t.small_task == "Inclined Plane")
+    q = Question.from_task(task.without_answer())
+    policy = OfflineActivePolicy()
+    with Simulator.for_task(task, DEFAULT) as sim:
+        root = sim.reset()
+        first = policy.act_sync(q, [View((), root.observation)], [a.name for a in sim.actions(root.state)])
+        assert first.action.startswith("pick_up ")
+        held = sim.step(root.state, first.action)
+        history = [View((), root.observation), View((first.action,), held.observation)]
+        second = policy.act_sync(q, history, [a.name for a in sim.actions(held.state)])
+        assert second.action.endswith(" on slope")
+        placed = sim.step(held.state, second.action)
+        history.append(View((first.action, second.action), placed.observation, placed.frames))
+        reply = policy.act_sync(q, history, [a.name for a in sim.actions(placed.state)])
+    assert parse_answer(task, reply.answer) is not None and reply.confidence > 0.8
+    assert score(task, parse_answer(task, reply.answer))
