@@ -80,6 +80,38 @@ def cmd_scenes(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_tasks_list(args: argparse.Namespace) -> int:
+    """List task records: one line each, then the count per category and subcategory."""
+    from collections import Counter
+
+    from pw_ray.tasks import load_tasks
+
+    tasks = load_tasks(args.source, skip_bad=args.skip_bad)
+    if not args.summary:
+        for t in tasks:
+            print(f"{t.id:18s} {t.big_task:24s} {t.small_task:24s} {t.question}")
+        print()
+    counts = Counter((t.big_task, t.small_task) for t in tasks)
+    for (big, small), n in sorted(counts.items()):
+        print(f"{n:5d}  {big} / {small}")
+    print(f"{len(tasks):5d}  tasks in {len(counts)} subcategories of {len({b for b, _ in counts})} categories")
+    for problem in tasks.errors:
+        print(f"skipped: {problem}", file=sys.stderr)
+    return 0
+
+
+def cmd_tasks_export(args: argparse.Namespace) -> int:
+    """Write task records (tasks.jsonl) and their MJCF scenes (scenes/) to a folder."""
+    from pw_ray.tasks import load_tasks
+    from pw_ray.tasks.export import export_tasks
+
+    tasks = load_tasks(args.source, skip_bad=args.skip_bad)
+    path = export_tasks(tasks, args.out)
+    print(f"Wrote {len(tasks)} tasks to {path.resolve()} and their scenes to {(path.parent / 'scenes').resolve()}")
+    print(f"Load them with: pw_ray.load_tasks({str(path)!r})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pw-ray", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -95,6 +127,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     scenes = sub.add_parser("scenes", help=cmd_scenes.__doc__)
     scenes.set_defaults(func=cmd_scenes)
+
+    tasks = sub.add_parser("tasks", help="list or export task records")
+    tasks_sub = tasks.add_subparsers(dest="tasks_command", required=True)
+    for name, func in (("list", cmd_tasks_list), ("export", cmd_tasks_export)):
+        p = tasks_sub.add_parser(name, help=func.__doc__)
+        p.add_argument("--source", default="builtin", help="builtin, builtin:mini, a .jsonl/.json file or a folder")
+        p.add_argument("--skip-bad", action="store_true", help="leave out bad records instead of stopping")
+        p.set_defaults(func=func)
+        if name == "list":
+            p.add_argument("--summary", action="store_true", help="only the counts per subcategory")
+        else:
+            p.add_argument("--out", required=True, help="folder to write tasks.jsonl and scenes/ into")
     return parser
 
 
