@@ -133,3 +133,11 @@ def test_distance_truth_matches_the_simulator(task, world_config: WorldConfig) -
     da, db = (float(np.linalg.norm(np.array(objects[n].pos[:2]) - ref)) for n in ("object_a", "object_b"))
     names = {o["name"]: o.get("display_name") for o in task.metadata["mujoco"]["objects"]}
     assert task.answer == (names["object_a"] if da < db else names["object_b"])
+
+
+@pytest.mark.parametrize("task", [t for t in FULL if t.small_task == "Physical Contact"], ids=lambda t: t.id)
+def test_contact_pair_is_seen_end_on_in_the_start_view(task) -> None:  # type: ignore[no-untyped-def]
+    """The far object hides mostly behind the near one, so the gap cannot be judged at first."""
+    with Simulator.for_task(task, DEFAULT) as sim:
+        visible = sim.reset().observation.visible_pixels()
+    assert 0 < visible.get("object_b", 0) < 0.7 * visible["object_a"]
