@@ -96,11 +96,101 @@ class WorldConfig(_Section):
     """Physical actions."""
 
 
+class WidthConfig(_Section):
+    """Branch widths at odd steps for one task category (even steps always keep 1)."""
+
+    early: int = Field(3, ge=1)
+    """Width of the first odd steps."""
+    stable: int = Field(2, ge=1)
+    """Width of the later odd steps."""
+    early_steps: int = Field(3, ge=1)
+    """Odd steps ``t <= early_steps`` use ``early``."""
+
+
+class ScheduleConfig(_Section):
+    """The width schedule K_t = g(t, q)."""
+
+    kind: Literal["alternating", "fixed"] = "alternating"
+    """``alternating``: odd steps keep several branches (wider early), even steps keep 1;
+    ``fixed``: every step keeps ``fixed_k`` (the ablation)."""
+    fixed_k: int = Field(3, ge=1, le=16)
+    """K for ``kind: fixed`` (the paper ablates 2, 3 and 4)."""
+    default: WidthConfig = WidthConfig()
+    """Odd-step widths for categories not listed in ``categories``."""
+    categories: dict[str, WidthConfig] = Field(
+        default_factory=lambda: {
+            "Perceptual Grounding": WidthConfig(early=3, stable=2),
+            "Enumerative Perception": WidthConfig(early=4, stable=2),
+            "Spatial Relations": WidthConfig(early=3, stable=2),
+            "Metric Comparison": WidthConfig(early=3, stable=2),
+            "Physical Structure": WidthConfig(early=3, stable=2),
+            "Physical Dynamics": WidthConfig(early=4, stable=2),
+        }
+    )
+    """Odd-step widths per task category (``big_task``)."""
+
+
+class SearchConfig(_Section):
+    """ParallelWorld search: budget, stopping, schedule, replay and the two speed-ups."""
+
+    max_steps: int = Field(15, ge=1, le=100)
+    """L: the step budget."""
+    gamma: float = Field(0.8, ge=0, le=1)
+    """Stop at the first checkpoint whose confidence exceeds gamma with a valid answer."""
+    schedule: ScheduleConfig = ScheduleConfig()
+    """The width schedule."""
+    replay: Literal["always", "verify", "off"] = "always"
+    """Replay kept actions from their parents: ``always`` (the paper), ``verify`` (also compare
+    with the candidate and record mismatches), ``off``."""
+    dedupe: bool = True
+    """Skip candidates whose world equals a sibling's or an ancestor's on their route."""
+    speculate: bool = True
+    """Run the answer call for step t while step t+1 expands; results are identical either way."""
+
+
+class ActiveConfig(_Section):
+    """The Active Exploration baseline."""
+
+    max_steps: int = Field(15, ge=1, le=100)
+    """Step budget."""
+    min_steps: int = Field(1, ge=0)
+    """Do not stop on confidence before this many steps."""
+    threshold: float = Field(0.8, ge=0, le=1)
+    """Stop once confidence reaches this (after ``min_steps``)."""
+
+
+class PoolConfig(_Section):
+    """The simulator pool."""
+
+    actors: int = Field(2, ge=1)
+    """Simulator actors (each takes one CPU)."""
+    batch_size: int = Field(8, ge=1)
+    """(parent, action) pairs per actor call."""
+    max_in_flight: int = Field(2, ge=1)
+    """Calls queued per actor at once."""
+    call_timeout_s: float = Field(120.0, gt=0)
+    """A call that takes longer counts as a failure of its actor."""
+    max_retries: int = Field(3, ge=0)
+    """Times a batch is resubmitted after actor failures before the run fails."""
+
+
 class RunConfig(_Section):
     """Root of a pw_ray configuration. Load from YAML with :meth:`from_yaml`."""
 
+    method: Literal["parallelworld", "active", "passive"] = "parallelworld"
+    """Which method ``ParallelWorld.solve`` runs."""
+    agents: str = "offline"
+    """Agent backend: ``offline`` (no network) or a provider preset."""
+    concurrency: int = Field(4, ge=1)
+    """Questions solved at once by ``solve_many``."""
     world: WorldConfig = WorldConfig()
     """World layer settings."""
+    search: SearchConfig = SearchConfig()
+    """ParallelWorld search settings."""
+    active: ActiveConfig = ActiveConfig()
+    """Active Exploration baseline settings."""
+    pool: PoolConfig = PoolConfig()
+    """Simulator pool settings."""
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> RunConfig:

@@ -97,9 +97,12 @@ class Verifier(Protocol):
 
 
 class Answerer(Protocol):
-    """Answers from the route's post-action observations (one per depth) and the reference images."""
+    """Answers from the route's post-action observations (one per depth) and the reference images.
 
-    async def answer(self, question: Question, route: Sequence[View]) -> AnswerReply: ...
+    With ``force=True`` it must pick an answer even when unsure (the baselines' final choice).
+    """
+
+    async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply: ...
 
 
 class ActivePolicy(Protocol):

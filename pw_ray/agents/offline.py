@@ -10,6 +10,7 @@ how many views and angles, and by how wide a margin.
 
 from __future__ import annotations
 
+import asyncio
 import itertools
 import math
 import re
@@ -71,10 +72,18 @@ def _singular(word: str) -> str:
 class OfflineAnswerer:
     """Answers only from the observations it is handed."""
 
-    async def answer(self, question: Question, route: Sequence[View]) -> AnswerReply:
-        return self.answer_sync(question, route)
+    async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
+        # CPU work in a thread, so the search's simulator calls overlap with it
+        return await asyncio.to_thread(self.answer_sync, question, route, force=force)
 
-    def answer_sync(self, question: Question, route: Sequence[View]) -> AnswerReply:
+    def answer_sync(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
+        reply = self._answer(question, route)
+        if force and reply.answer == UNKNOWN:
+            guess = _guess(question)
+            return AnswerReply(guess, 0.0, f"forced choice without evidence: {guess} ({reply.reasoning})")
+        return reply
+
+    def _answer(self, question: Question, route: Sequence[View]) -> AnswerReply:
         views = [perceive(v.observation) for v in route]
         seen = merge(views)
         area = route[-1].observation.rgb.shape[0] * route[-1].observation.rgb.shape[1] if route else 320 * 240
@@ -303,6 +312,14 @@ def _footprints(options: list[str], views: Sequence[Mapping[str, Percept]]) -> d
     return sizes if options and set(sizes) == set(options) else None
 
 
+def _guess(question: Question) -> str:
+    """A forced answer with no evidence: the first option (a count of 1 when there are none)."""
+    options = question.option_texts
+    if question.answer_type == "sequence":
+        return ", ".join(options)
+    return options[0] if options else "1"
+
+
 def _inner(box: Percept) -> float:
     return float(np.min((box.hi - box.lo)[:2])) - WALL_ALLOWANCE
 
@@ -311,7 +328,7 @@ class OfflineVerifier:
     """Ranks candidates by evidence gain: newly visible target pixels, novel views, motion."""
 
     async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
-        return self.rank_sync(question, history, candidates)
+        return await asyncio.to_thread(self.rank_sync, question, history, candidates)
 
     def rank_sync(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
         before: dict[str, int] = {}
@@ -376,7 +393,7 @@ class OfflineActivePolicy:
         self._answerer = OfflineAnswerer()
 
     async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
-        return self.act_sync(question, history, actions)
+        return await asyncio.to_thread(self.act_sync, question, history, actions)
 
     def act_sync(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
         reply = self._answerer.answer_sync(question, history)

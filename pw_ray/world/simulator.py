@@ -7,12 +7,14 @@ first, so the same parent bytes and action always give byte-identical child byte
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Protocol
 
+import msgpack
 import mujoco
 import numpy as np
 
@@ -190,6 +192,40 @@ class Simulator:
         frames, steps, at_rest = self._settle(z.held, ws.p)
         child = self._capture(z, ws.p)
         return self._transition(child, action.name, physical=True, frames=frames, steps=steps, at_rest=at_rest)
+
+    def advance(self, state: bytes, action: Action | str) -> tuple[bytes, StepInfo]:
+        """Like :meth:`step` but without rendering: the child state and what happened.
+
+        Cheap enough to find duplicate worlds before paying for their images; :meth:`step` on the
+        same inputs gives the same child bytes.
+        """
+        if isinstance(action, str):
+            action = Action.parse(action)
+        ws = self.restore(state)
+        reason = self._why_not(ws, action)
+        if reason is not None:
+            raise ActionNotExecutable(f"{action.name!r} is not executable in scene {self.scene.name!r}: {reason}")
+        if action.is_camera:
+            p = self._camera_target(ws.p, action.kind)
+            assert p is not None
+            self._set_camera(p)
+            mujoco.mj_forward(self.model, self.data)
+            child, steps, at_rest = self._capture(ws.z, p), 0, True
+        else:
+            z = self._apply_physical(ws, action)
+            _, steps, at_rest = self._settle(z.held, ws.p, keep_frames=False)
+            child = self._capture(z, ws.p)
+        return child.encode(self.scene.fingerprint), self._info(child, action.name, steps, at_rest)
+
+    def world_key(self, state: bytes) -> str:
+        """Identity of the world in ``state`` regardless of simulated time: two states with the
+        same key look and behave the same (e.g. after ``turn_left`` then ``turn_right``)."""
+        ws = self.decode(state)
+        s = ws.s.copy()
+        s[0] = 0.0  # mjSTATE_TIME comes first in the signature
+        digest = hashlib.sha256(s.tobytes())
+        digest.update(msgpack.packb([ws.z.to_dict(), ws.p.to_dict()], use_bin_type=True))
+        return digest.hexdigest()[:32]
 
     def decode(self, state: bytes) -> WorldState:
         """Decode and validate ``state`` without touching the simulator."""
@@ -422,6 +458,17 @@ class Simulator:
             for name, o in self.scene.objects.items()
         }
         return WorldState(s=s, z=z, p=p, omega=omega)
+
+    def _info(self, ws: WorldState, action: str | None, steps: int, at_rest: bool) -> StepInfo:
+        objects = {
+            name: ObjectState(
+                pos=(pose[0], pose[1], pose[2]), quat=(pose[3], pose[4], pose[5], pose[6]), held=name == ws.z.held
+            )
+            for name, pose in ws.omega.items()
+        }
+        return StepInfo(
+            action=action, objects=objects, settle_steps=steps, at_rest=at_rest, sim_time=float(self.data.time)
+        )
 
     def _transition(
         self,

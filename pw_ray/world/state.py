@@ -150,3 +150,7 @@ def _field(payload: dict[str, Any], key: str, kind: type, prefix: str = "") -> A
     if not isinstance(value, kind):
         raise StateFormatError(f"field '{prefix}{key}': expected {kind.__name__}, got {type(value).__name__}")
     return value
+
+
+if SIGNATURE_NAMES[0] != "mjSTATE_TIME":  # Simulator.world_key zeroes s[0] as the time
+    raise ImportError(f"unexpected MuJoCo state layout: {SIGNATURE_NAMES}")

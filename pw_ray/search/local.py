@@ -1,0 +1,48 @@
+"""An in-process :class:`~pw_ray.search.interfaces.TaskWorld` over one Simulator (no Ray)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from pw_ray.config import WorldConfig
+from pw_ray.search.interfaces import Expansion, Pair, Probe
+from pw_ray.tasks.records import TaskRecord
+from pw_ray.world.simulator import Simulator
+
+
+class LocalWorld:
+    """Runs every call on one simulator in this process; for tests, debugging and notebooks."""
+
+    def __init__(self, task: TaskRecord, config: WorldConfig | None = None) -> None:
+        self.sim = Simulator.for_task(task, config)
+        self._renders = 0
+
+    @property
+    def renders(self) -> int:
+        return self._renders
+
+    async def reset(self) -> Expansion:
+        root = self.sim.reset()
+        self._renders += 1
+        return Expansion(None, root.state, self.sim.world_key(root.state), root.observation)
+
+    async def actions(self, states: Sequence[bytes]) -> list[list[str]]:
+        return [[a.name for a in self.sim.actions(s)] for s in states]
+
+    async def probe(self, pairs: Sequence[Pair]) -> list[Probe]:
+        out = []
+        for state, action in pairs:
+            child, _ = self.sim.advance(state, action)
+            out.append(Probe(child, self.sim.world_key(child)))
+        return out
+
+    async def expand(self, pairs: Sequence[Pair]) -> list[Expansion]:
+        out = []
+        for state, action in pairs:
+            t = self.sim.step(state, action)
+            self._renders += 1
+            out.append(Expansion(action, t.state, self.sim.world_key(t.state), t.observation, t.frames))
+        return out
+
+    def close(self) -> None:
+        self.sim.close()

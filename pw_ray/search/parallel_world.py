@@ -1,0 +1,253 @@
+"""The ParallelWorld search driver (DESIGN section 1), free of Ray and MuJoCo.
+
+At step t every retained branch is expanded with every executable action; the verifier orders
+the candidates; the first K_t are kept, replayed from their parents' snapshots, and the answer
+agent answers over the route to the current top leaf (rebuilt through parent links). The search
+stops at the first checkpoint whose answer is valid with confidence above gamma, or at L.
+
+Two speed-ups keep the semantics: duplicate worlds (same world as a sibling or an ancestor on
+the route) are neither rendered nor ranked, and the answer call for step t runs while step t+1
+is expanded and ranked; if the answer stops the search, that speculative step is cancelled and
+discarded, so results are identical with speculation on or off.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pw_ray.agents.base import Candidate, Question
+from pw_ray.config import SearchConfig
+from pw_ray.search.interfaces import Agents, Expansion, Pair, TaskWorld
+from pw_ray.search.result import Checkpoint, SolveResult, Stats, StepTrace
+from pw_ray.search.schedule import width
+from pw_ray.search.tree import Node, route_views
+from pw_ray.tasks.answers import parse_answer, score
+from pw_ray.tasks.records import TaskRecord
+
+
+@dataclass
+class _Draft:
+    """One step's work before it is committed (a speculative draft may be discarded)."""
+
+    step: int
+    width: int
+    candidates: list[Node]
+    kept: list[Node]
+    rendered: int
+    duplicates: int
+    faults: list[str] = field(default_factory=list)
+    seconds: dict[str, float] = field(default_factory=dict)
+
+
+def ordered_ids(order: Sequence[str], ids: Sequence[str]) -> list[str]:
+    """The verifier's order made total: unknown ids dropped, repeats removed, missing appended."""
+    known = set(ids)
+    seen: set[str] = set()
+    out = []
+    for cid in order:
+        if cid in known and cid not in seen:
+            seen.add(cid)
+            out.append(cid)
+    return out + [cid for cid in ids if cid not in seen]
+
+
+class ParallelWorldSearch:
+    """Runs the search for one question on a :class:`TaskWorld` with the given agents."""
+
+    def __init__(self, config: SearchConfig, agents: Agents) -> None:
+        self.config = config
+        self.agents = agents
+
+    async def solve(self, task: TaskRecord, world: TaskWorld) -> SolveResult:
+        started = time.perf_counter()
+        blind = task.without_answer()
+        question = Question.from_task(blind)
+        stats = Stats()
+        root_exp = await world.reset()
+        root = Node(0, None, None, 0, root_exp.state, root_exp.key, root_exp.observation, kept=True)
+        (root.actions,) = await world.actions([root.state])
+        nodes: list[Node] = [root]
+        retained, top = [root], root
+        checkpoints: list[Checkpoint] = []
+        traces: list[StepTrace] = []
+        faults: list[str] = []
+        final: Checkpoint | None = None
+
+        draft = await self._draft(1, retained, top, question, world)
+        t = 1
+        while True:
+            if not draft.kept:
+                stats.stop_reason = "no candidates"
+                break
+            retained, top = self._commit(draft, nodes, retained, stats, traces, faults)
+            stats.steps = t
+            answer_call = asyncio.ensure_future(self.agents.answerer.answer(question, route_views(top)))
+            ahead: asyncio.Future[_Draft] | None = None
+            if self.config.speculate and t < self.config.max_steps:
+                ahead = asyncio.ensure_future(self._draft(t + 1, retained, top, question, world))
+            try:
+                reply = await answer_call
+            except BaseException:
+                await _cancel(ahead)
+                raise
+            stats.answer_calls += 1
+            parsed = parse_answer(blind, reply.answer)
+            final = Checkpoint(t, reply.answer, float(reply.confidence), parsed is not None, reply.reasoning)
+            checkpoints.append(final)
+            if parsed is not None and reply.confidence > self.config.gamma:
+                stats.stop_reason = "confident"
+                if ahead is not None:
+                    await _cancel(ahead)
+                    stats.speculative_cancelled += 1
+                break
+            if t >= self.config.max_steps:
+                stats.stop_reason = "budget"
+                break
+            draft = await ahead if ahead is not None else await self._draft(t + 1, retained, top, question, world)
+            t += 1
+
+        stats.renders = world.renders
+        stats.wall_s = time.perf_counter() - started
+        answer = final.answer if final else ""
+        parsed = parse_answer(blind, answer)
+        return SolveResult(
+            task_id=task.id,
+            method="parallelworld",
+            answer=answer,
+            parsed=parsed,
+            confidence=final.confidence if final else 0.0,
+            reasoning=final.reasoning if final else "",
+            correct=score(task, parsed) if task.answer is not None else None,
+            route=list(top.action_path()),
+            stats=stats,
+            checkpoints=checkpoints,
+            steps=traces,
+            nodes=[n.to_dict() for n in nodes],
+            replay_faults=faults,
+        )
+
+    # -- one step ------------------------------------------------------------------------------
+
+    async def _draft(self, t: int, retained: Sequence[Node], top: Node, question: Question, world: TaskWorld) -> _Draft:
+        clock = time.perf_counter()
+        seconds: dict[str, float] = {}
+        pairs: list[tuple[Node, str]] = [(node, a) for node in retained for a in node.actions]
+        k = width(t, question.category, self.config.schedule)
+        if not pairs:
+            return _Draft(t, k, [], [], 0, 0)
+        raw: list[Pair] = [(node.state, a) for node, a in pairs]
+        children: list[Node] = []
+        to_render: list[int] = []
+        if self.config.dedupe:
+            probes = await world.probe(raw)
+            seconds["probe"] = time.perf_counter() - clock
+            sibling_keys: dict[tuple[int, str], Node] = {}
+            for i, ((parent, action), probe) in enumerate(zip(pairs, probes, strict=True)):
+                child = Node(-1, parent, action, parent.depth + 1, probe.state, probe.key)
+                twin = next((n for n in parent.route() if n.key == probe.key), None) or sibling_keys.get(
+                    (id(parent), probe.key)
+                )
+                if twin is not None:
+                    child.pruned, child.twin = "duplicate", twin
+                else:
+                    sibling_keys[(id(parent), probe.key)] = child
+                    to_render.append(i)
+                children.append(child)
+        else:
+            children = [Node(-1, parent, action, parent.depth + 1, b"", "") for parent, action in pairs]
+            to_render = list(range(len(pairs)))
+        clock2 = time.perf_counter()
+        expansions = await world.expand([raw[i] for i in to_render])
+        seconds["expand"] = time.perf_counter() - clock2
+        faults: list[str] = []
+        for i, exp in zip(to_render, expansions, strict=True):
+            child = children[i]
+            if child.state and child.state != exp.state:
+                faults.append(f"step {t}: {child.action!r} gave a different state when rendered than when probed")
+            child.state, child.key, child.observation, child.frames = exp.state, exp.key, exp.observation, exp.frames
+        live = [children[i] for i in to_render]
+        ids = [str(i) for i in range(len(live))]
+        candidates = [Candidate(cid, n.view()) for cid, n in zip(ids, live, strict=True)]
+        clock3 = time.perf_counter()
+        order = ordered_ids(await self.agents.verifier.rank(question, route_views(top), candidates), ids)
+        seconds["verify"] = time.perf_counter() - clock3
+        for rank, cid in enumerate(order):
+            live[int(cid)].rank = rank
+        kept = [live[int(cid)] for cid in order[:k]]
+        clock4 = time.perf_counter()
+        if self.config.replay != "off" and kept:
+            replays = await world.expand([(n.parent.state, n.action) for n in kept if n.parent and n.action])
+            for node, again in zip(kept, replays, strict=True):
+                if self.config.replay == "verify":
+                    faults += _compare(t, node, again)
+                node.state, node.key, node.observation, node.frames = (
+                    again.state,
+                    again.key,
+                    again.observation,
+                    again.frames,
+                )
+        seconds["replay"] = time.perf_counter() - clock4
+        for node, acts in zip(kept, await world.actions([n.state for n in kept]), strict=True):
+            node.actions = acts
+            node.kept = True
+        seconds["total"] = time.perf_counter() - clock
+        return _Draft(t, k, children, kept, len(to_render), len(children) - len(to_render), faults, seconds)
+
+    def _commit(
+        self,
+        draft: _Draft,
+        nodes: list[Node],
+        previous: Sequence[Node],
+        stats: Stats,
+        traces: list[StepTrace],
+        faults: list[str],
+    ) -> tuple[list[Node], Node]:
+        for child in draft.candidates:
+            child.id = len(nodes)
+            nodes.append(child)
+        stats.candidates += len(draft.candidates)
+        stats.duplicates_pruned += draft.duplicates
+        stats.verifier_calls += 1
+        stats.replay_mismatches += sum("replay" in f for f in draft.faults)
+        faults += draft.faults
+        traces.append(
+            StepTrace(
+                draft.step,
+                draft.width,
+                len(draft.candidates),
+                draft.rendered,
+                draft.duplicates,
+                [n.id for n in draft.kept],
+                draft.seconds,
+            )
+        )
+        # the driver keeps images only along the retained routes
+        keep = {id(n) for leaf in draft.kept for n in leaf.route()}
+        for node in (*draft.candidates, *previous):
+            node.frames = ()
+            if id(node) not in keep:
+                node.release()
+        return list(draft.kept), draft.kept[0]
+
+
+def _compare(t: int, node: Node, again: Expansion) -> list[str]:
+    problems = []
+    if again.state != node.state:
+        problems.append(f"step {t}: replay of {node.action!r} gave a different state than its candidate")
+    elif node.observation is not None and not np.array_equal(again.observation.rgb, node.observation.rgb):
+        problems.append(f"step {t}: replay of {node.action!r} rendered a different image than its candidate")
+    return problems
+
+
+async def _cancel(future: asyncio.Future[_Draft] | None) -> None:
+    if future is None:
+        return
+    future.cancel()
+    with contextlib.suppress(asyncio.CancelledError, Exception):
+        await future

@@ -1,0 +1,91 @@
+"""What solving one question returns: the answer, its correctness, the route and a full trace."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+
+@dataclass
+class Checkpoint:
+    """The answer agent's reply at one step, and whether Valid() accepted it."""
+
+    step: int
+    answer: str
+    confidence: float
+    valid: bool
+    reasoning: str = ""
+
+
+@dataclass
+class StepTrace:
+    """One search step."""
+
+    step: int
+    width: int
+    candidates: int
+    """|C_t|: executable actions summed over the retained branches."""
+    rendered: int
+    duplicates: int
+    kept: list[int]
+    seconds: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class Stats:
+    """Counts and timings for one question."""
+
+    steps: int = 0
+    stop_reason: str = ""
+    candidates: int = 0
+    renders: int = 0
+    duplicates_pruned: int = 0
+    replay_mismatches: int = 0
+    verifier_calls: int = 0
+    answer_calls: int = 0
+    policy_calls: int = 0
+    speculative_cancelled: int = 0
+    wall_s: float = 0.0
+
+    @property
+    def agent_calls(self) -> int:
+        return self.verifier_calls + self.answer_calls + self.policy_calls
+
+
+@dataclass
+class SolveResult:
+    """The outcome of one method on one question."""
+
+    task_id: str
+    method: str
+    answer: str
+    """The answer agent's final text."""
+    parsed: Any
+    """Valid(answer): the normalized answer, or ``None`` when invalid."""
+    confidence: float
+    reasoning: str
+    correct: bool | None
+    """``None`` when the task carries no ground truth."""
+    route: list[str]
+    """Action names along the final top-1 route."""
+    stats: Stats
+    checkpoints: list[Checkpoint] = field(default_factory=list)
+    steps: list[StepTrace] = field(default_factory=list)
+    nodes: list[dict[str, Any]] = field(default_factory=list)
+    """Every node: id, parent, action, depth, verifier rank, kept / pruned."""
+    replay_faults: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = asdict(self)
+        out["stats"]["agent_calls"] = self.stats.agent_calls
+        out["parsed"] = list(self.parsed) if isinstance(self.parsed, tuple) else self.parsed
+        return out
+
+    def decisions(self) -> dict[str, Any]:
+        """Everything except timings: equal for equal runs (speculation on or off, faults or not)."""
+        out = self.to_dict()
+        out["stats"].pop("wall_s")
+        out["stats"].pop("speculative_cancelled")
+        for step in out["steps"]:
+            step.pop("seconds")
+        return out
