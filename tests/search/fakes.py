@@ -1,0 +1,121 @@
+"""Fakes for the search's two interfaces: a scripted world and scripted agents."""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from pw_ray.agents.base import ActiveReply, AnswerReply, Candidate, Question, View
+from pw_ray.search.interfaces import Agents, Expansion, Pair, Probe
+from pw_ray.world.camera import CameraPose
+from pw_ray.world.render import Observation
+
+CANCELS = {("l", "r"), ("r", "l")}
+
+
+def path_of(state: bytes) -> tuple[str, ...]:
+    text = state.decode()
+    return tuple(text.split("/")[1:]) if "/" in text else ()
+
+
+def canonical(path: tuple[str, ...]) -> tuple[str, ...]:
+    """World identity: an 'l' followed by an 'r' (or back) cancels out, like turn_left/turn_right."""
+    out: list[str] = []
+    for a in path:
+        if out and (out[-1], a) in CANCELS:
+            out.pop()
+        else:
+            out.append(a)
+    return tuple(out)
+
+
+def image(path: tuple[str, ...]) -> Observation:
+    value = int(hashlib.sha256("/".join(path).encode()).hexdigest()[:2], 16)
+    return Observation(rgb=np.full((2, 2, 3), value, np.uint8), camera=CameraPose((0.0, 0.0, 0.0)), labels=("",))
+
+
+class FakeWorld:
+    """States are 'root/a/b' paths; ``actions_of`` scripts A(ξ)."""
+
+    def __init__(self, actions_of: Callable[[tuple[str, ...]], list[str]] | None = None, delay: float = 0.0) -> None:
+        self.actions_of = actions_of or (lambda path: ["a", "b", "c"])
+        self.delay = delay
+        self.expand_calls: list[list[Pair]] = []
+        self.plant_on_replay: tuple[str, ...] | None = None
+        self._renders = 0
+
+    @property
+    def renders(self) -> int:
+        return self._renders
+
+    async def reset(self) -> Expansion:
+        self._renders += 1
+        return Expansion(None, b"root", "", image(()))
+
+    async def actions(self, states: Sequence[bytes]) -> list[list[str]]:
+        return [self.actions_of(path_of(s)) for s in states]
+
+    def _child(self, state: bytes, action: str) -> bytes:
+        return state + b"/" + action.encode()
+
+    async def probe(self, pairs: Sequence[Pair]) -> list[Probe]:
+        return [Probe(self._child(s, a), "/".join(canonical((*path_of(s), a)))) for s, a in pairs]
+
+    async def expand(self, pairs: Sequence[Pair]) -> list[Expansion]:
+        if self.delay:
+            await asyncio.sleep(self.delay)
+        self.expand_calls.append(list(pairs))
+        out = []
+        for s, a in pairs:
+            child = self._child(s, a)
+            path = path_of(child)
+            if self.plant_on_replay == path and sum(p == (s, a) for call in self.expand_calls for p in call) == 2:
+                child = child + b"!"  # the replay differs from the candidate
+            self._renders += 1
+            out.append(Expansion(a, child, "/".join(canonical(path)), image(path)))
+        return out
+
+
+class ScriptedVerifier:
+    """Orders candidates by ``key(action path)`` (ascending); records what it saw."""
+
+    def __init__(self, key: Callable[[tuple[str, ...]], object] | None = None) -> None:
+        self.key = key or (lambda path: path)
+        self.calls: list[list[tuple[str, ...]]] = []
+
+    async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
+        self.calls.append([c.view.actions for c in candidates])
+        return [c.id for c in sorted(candidates, key=lambda c: self.key(c.view.actions))]  # type: ignore[arg-type, return-value]
+
+
+class ScriptedAnswerer:
+    """Replies from a script of (answer, confidence) per call; records each route it was shown."""
+
+    def __init__(self, script: Sequence[tuple[str, float]], delay: float = 0.0) -> None:
+        self.script = list(script)
+        self.delay = delay
+        self.routes: list[list[tuple[str, ...]]] = []
+
+    async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
+        if self.delay:
+            await asyncio.sleep(self.delay)
+        self.routes.append([v.actions for v in route])
+        answer, confidence = self.script[min(len(self.routes), len(self.script)) - 1]
+        return AnswerReply(answer, confidence, "scripted")
+
+
+class ScriptedPolicy:
+    def __init__(self, moves: Sequence[ActiveReply]) -> None:
+        self.moves = list(moves)
+        self.calls = 0
+
+    async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
+        self.calls += 1
+        return self.moves[min(self.calls, len(self.moves)) - 1]
+
+
+def agents(verifier: object, answerer: object, policy: object | None = None) -> Agents:
+    return Agents(verifier, answerer, policy or ScriptedPolicy([ActiveReply("stop", "", "x", 0.0)]))  # type: ignore[arg-type]

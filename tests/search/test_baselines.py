@@ -1,0 +1,44 @@
+"""Passive and Active baselines: one view; one action per step with the ESI stop rules."""
+
+from __future__ import annotations
+
+import asyncio
+
+from pw_ray.agents.base import ActiveReply
+from pw_ray.config import ActiveConfig
+from pw_ray.search.baselines import active, passive
+
+from .fakes import FakeWorld, ScriptedAnswerer, ScriptedPolicy, ScriptedVerifier, agents
+from .test_parallel_world import TASK
+
+
+def move(action: str, answer: str = "unknown", confidence: float = 0.0) -> ActiveReply:
+    return ActiveReply(action, "", answer, confidence)
+
+
+def test_passive_answers_from_the_start_view_only() -> None:
+    answerer = ScriptedAnswerer([("pencil", 0.3)])
+    result = asyncio.run(passive(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer)))
+    assert answerer.routes == [[()]] and result.correct and result.route == []
+
+
+def test_active_stops_on_confidence_only_after_min_steps() -> None:
+    policy = ScriptedPolicy([move("a", "pencil", 0.9), move("b", "pencil", 0.9), move("c", "pencil", 0.9)])
+    cfg = ActiveConfig(min_steps=2, threshold=0.8)
+    result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), ScriptedAnswerer([]), policy), cfg))
+    assert result.route == ["a", "b"] and result.stats.stop_reason == "confident" and result.correct
+
+
+def test_active_stop_action_budget_and_forced_final_choice() -> None:
+    answerer = ScriptedAnswerer([("straw", 0.1)])
+    stop = ScriptedPolicy([move("a"), move("stop", "not sure")])
+    result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, stop), ActiveConfig()))
+    assert result.stats.stop_reason == "stop" and result.route == ["a"]
+    assert answerer.routes == [[(), ("a",)]]  # the last answer abstained: one forced choice over the history
+    assert result.answer == "straw" and result.correct is False
+    budget = ScriptedPolicy([move("a", "pencil", 0.5)])
+    capped = asyncio.run(
+        active(TASK, FakeWorld(), agents(ScriptedVerifier(), ScriptedAnswerer([]), budget), ActiveConfig(max_steps=4))
+    )
+    assert capped.stats.stop_reason == "budget" and len(capped.route) == 4 and budget.calls == 5
+    assert capped.answer == "pencil"  # valid, so no forced choice
