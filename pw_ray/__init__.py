@@ -25,6 +25,7 @@ def _default_to_egl() -> None:
 _default_to_egl()
 
 from pw_ray import errors, tasks
+from pw_ray.client import ParallelWorld
 from pw_ray.config import RunConfig
 from pw_ray.errors import PwRayError
 from pw_ray.tasks import load_tasks
@@ -36,6 +37,7 @@ __all__ = [
     "Action",
     "CameraPose",
     "Observation",
+    "ParallelWorld",
     "PwRayError",
     "RunConfig",
     "Simulator",

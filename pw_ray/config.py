@@ -162,6 +162,9 @@ class ActiveConfig(_Section):
 class PoolConfig(_Section):
     """The simulator pool."""
 
+    backend: Literal["ray", "local"] = "ray"
+    """``ray``: simulator actors on a Ray cluster; ``local``: one simulator per question in this
+    process (no Ray; for debugging)."""
     actors: int = Field(2, ge=1)
     """Simulator actors (each takes one CPU)."""
     batch_size: int = Field(8, ge=1)

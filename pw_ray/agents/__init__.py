@@ -3,6 +3,7 @@
 from pw_ray.agents.base import (
     ActivePolicy,
     ActiveReply,
+    Agents,
     Answerer,
     AnswerReply,
     Candidate,
@@ -12,10 +13,23 @@ from pw_ray.agents.base import (
 )
 from pw_ray.agents.offline import OfflineActivePolicy, OfflineAnswerer, OfflineVerifier
 from pw_ray.agents.perception import Percept, merge, perceive
+from pw_ray.errors import ConfigError
+
+BACKENDS = ("offline",)
+
+
+def build_agents(backend: str) -> Agents:
+    """The agents of a backend by name (``offline``: the perception agents, no network)."""
+    if backend == "offline":
+        return Agents(OfflineVerifier(), OfflineAnswerer(), OfflineActivePolicy())
+    raise ConfigError(f"unknown agents backend {backend!r} (available: {', '.join(BACKENDS)})")
+
 
 __all__ = [
+    "BACKENDS",
     "ActivePolicy",
     "ActiveReply",
+    "Agents",
     "AnswerReply",
     "Answerer",
     "Candidate",
@@ -26,6 +40,7 @@ __all__ = [
     "Question",
     "Verifier",
     "View",
+    "build_agents",
     "merge",
     "perceive",
 ]

@@ -109,3 +109,12 @@ class ActivePolicy(Protocol):
     """Chooses one action from the current observation and the history (no lookahead)."""
 
     async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply: ...
+
+
+@dataclass(frozen=True)
+class Agents:
+    """The three roles, from one backend."""
+
+    verifier: Verifier
+    answerer: Answerer
+    policy: ActivePolicy

@@ -10,8 +10,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
-from pw_ray.agents.base import ActivePolicy, Answerer, Verifier
+from pw_ray.agents.base import Agents
 from pw_ray.world.render import Observation
+
+__all__ = ["Agents", "Expansion", "Pair", "Probe", "TaskWorld"]
 
 Pair = tuple[bytes, str]
 """(parent state, action name)."""
@@ -51,12 +53,3 @@ class TaskWorld(Protocol):
     def renders(self) -> int:
         """Observations rendered so far for this question."""
         ...
-
-
-@dataclass(frozen=True)
-class Agents:
-    """The three roles, from one backend."""
-
-    verifier: Verifier
-    answerer: Answerer
-    policy: ActivePolicy

@@ -86,6 +86,7 @@ class SolveResult:
         out = self.to_dict()
         out["stats"].pop("wall_s")
         out["stats"].pop("speculative_cancelled")
+        out["stats"].pop("renders")  # includes speculative work, which depends on timing
         for step in out["steps"]:
             step.pop("seconds")
         return out

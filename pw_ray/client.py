@@ -1,0 +1,181 @@
+"""The Python client: ``pw_ray.ParallelWorld``.
+
+pw = pw_ray.ParallelWorld()                    # paper defaults, offline agents, local Ray
+pw = pw_ray.ParallelWorld("configs/run.yaml", method="active")
+result = pw.solve(task)
+results = pw.solve_many(tasks)                 # many questions at once on one pool
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from pw_ray.agents import build_agents
+from pw_ray.config import RunConfig, ScheduleConfig, format_validation_error
+from pw_ray.errors import ConfigError
+from pw_ray.search.baselines import active, passive
+from pw_ray.search.interfaces import TaskWorld
+from pw_ray.search.local import LocalWorld
+from pw_ray.search.parallel_world import ParallelWorldSearch
+from pw_ray.search.result import SolveResult
+from pw_ray.tasks.records import TaskRecord
+
+METHODS = ("parallelworld", "active", "passive")
+
+
+def _schedule(value: Any) -> ScheduleConfig:
+    """``"alternating"``, ``"fixed"``, an int K (fixed), or a ScheduleConfig / dict."""
+    if isinstance(value, ScheduleConfig):
+        return value
+    if isinstance(value, bool):
+        raise ConfigError(f"schedule must be 'alternating', 'fixed', an int K or a mapping, got {value!r}")
+    if isinstance(value, int):
+        return ScheduleConfig(kind="fixed", fixed_k=value)
+    if value in ("alternating", "fixed"):
+        return ScheduleConfig(kind=value)
+    if isinstance(value, dict):
+        return ScheduleConfig.model_validate(value)
+    raise ConfigError(f"schedule must be 'alternating', 'fixed', an int K or a mapping, got {value!r}")
+
+
+def resolve_config(config: RunConfig | str | Path | None = None, **overrides: Any) -> RunConfig:
+    """A RunConfig from a config (or YAML path) plus keyword overrides of top-level fields."""
+    if config is None:
+        cfg = RunConfig()
+    elif isinstance(config, RunConfig):
+        cfg = config
+    elif isinstance(config, (str, Path)):
+        cfg = RunConfig.from_yaml(config)
+    else:
+        raise ConfigError(f"config must be a RunConfig or a YAML path, got {type(config).__name__}")
+    if "schedule" in overrides:
+        schedule = _schedule(overrides.pop("schedule"))
+        cfg = cfg.model_copy(update={"search": cfg.search.model_copy(update={"schedule": schedule})})
+    unknown = sorted(set(overrides) - set(RunConfig.model_fields))
+    if unknown:
+        raise ConfigError(
+            f"unknown ParallelWorld option(s) {unknown} (known: schedule, {', '.join(RunConfig.model_fields)})"
+        )
+    if overrides:
+        merged = cfg.model_dump()
+        for key, value in overrides.items():
+            merged[key] = value.model_dump() if hasattr(value, "model_dump") else value
+        try:
+            cfg = RunConfig.model_validate(merged)
+        except Exception as exc:
+            from pydantic import ValidationError
+
+            if isinstance(exc, ValidationError):
+                raise ConfigError(format_validation_error(exc, "ParallelWorld(...)")) from exc
+            raise
+    return cfg
+
+
+class ParallelWorld:
+    """Solve questions with ParallelWorld search or a baseline, on a Ray pool of simulators.
+
+    With no arguments: the paper's search defaults, the offline agents and a local Ray cluster
+    (started if none is running; ``RAY_ADDRESS`` is respected). Use as a context manager, or
+    call :meth:`close`, to release the simulator actors.
+    """
+
+    def __init__(self, config: RunConfig | str | Path | None = None, **overrides: Any) -> None:
+        self.config = resolve_config(config, **overrides)
+        self.agents = build_agents(self.config.agents)
+        self._pool: Any = None
+
+    # -- lifecycle -------------------------------------------------------------------------
+
+    def _ensure_pool(self) -> Any:
+        if self.config.pool.backend == "local" or self._pool is not None:
+            return self._pool
+        import ray
+
+        from pw_ray.cluster.pool import SimulatorPool
+
+        if not ray.is_initialized():
+            gl = os.environ.get("MUJOCO_GL", "egl")
+            ray.init(
+                address=os.environ.get("RAY_ADDRESS") or None,
+                include_dashboard=False,
+                log_to_driver=False,
+                runtime_env={"env_vars": {"MUJOCO_GL": gl, "PYOPENGL_PLATFORM": gl}},
+            )
+        self._pool = SimulatorPool(self.config.pool, self.config.world)
+        return self._pool
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def __enter__(self) -> ParallelWorld:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- solving ---------------------------------------------------------------------------
+
+    def _world(self, task: TaskRecord) -> TaskWorld:
+        pool = self._ensure_pool()
+        if pool is None:
+            return LocalWorld(task, self.config.world)
+        from pw_ray.cluster.world import RayWorld
+
+        return RayWorld(pool, task)
+
+    async def solve_async(self, task: TaskRecord, method: str | None = None) -> SolveResult:
+        """Solve one question (inside a running event loop)."""
+        method = method or self.config.method
+        if method not in METHODS:
+            raise ConfigError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
+        world = self._world(task)
+        try:
+            if method == "passive":
+                return await passive(task, world, self.agents)
+            if method == "active":
+                return await active(task, world, self.agents, self.config.active)
+            return await ParallelWorldSearch(self.config.search, self.agents).solve(task, world)
+        finally:
+            closing = getattr(world, "close", None)
+            if closing is not None:
+                result = closing()
+                if asyncio.iscoroutine(result):
+                    await result
+
+    def solve(self, task: TaskRecord, method: str | None = None) -> SolveResult:
+        """Solve one question."""
+        return asyncio.run(self.solve_async(task, method))
+
+    async def solve_many_async(
+        self,
+        tasks: Iterable[TaskRecord],
+        method: str | None = None,
+        on_result: Callable[[SolveResult], None] | None = None,
+    ) -> list[SolveResult]:
+        """Solve many questions concurrently (at most ``config.concurrency`` at once), in input order."""
+        todo: Sequence[TaskRecord] = list(tasks)
+        gate = asyncio.Semaphore(self.config.concurrency)
+
+        async def one(task: TaskRecord) -> SolveResult:
+            async with gate:
+                result = await self.solve_async(task, method)
+            if on_result is not None:
+                on_result(result)
+            return result
+
+        return list(await asyncio.gather(*(one(t) for t in todo)))
+
+    def solve_many(
+        self,
+        tasks: Iterable[TaskRecord],
+        method: str | None = None,
+        on_result: Callable[[SolveResult], None] | None = None,
+    ) -> list[SolveResult]:
+        """Solve many questions concurrently on one pool; ``on_result`` is called as each finishes."""
+        return asyncio.run(self.solve_many_async(tasks, method, on_result))

@@ -1,0 +1,157 @@
+"""A pool of simulator actors with bounded in-flight work, scene affinity and failover.
+
+Like Ray's ``ActorPool``, dead actors leave the pool; here they are also replaced, and the
+batch they held is resubmitted to a healthy actor, so nothing is lost or done twice in the
+results. Every wait has a timeout: a call that exceeds ``call_timeout_s`` counts as its actor's
+failure.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import ray
+from ray.exceptions import GetTimeoutError, RayActorError, RayTaskError
+
+from pw_ray.cluster.actor import SimulatorActor, UnknownTaskKey
+from pw_ray.config import PoolConfig, WorldConfig
+from pw_ray.errors import PwRayError
+from pw_ray.tasks.records import TaskRecord
+
+log = logging.getLogger(__name__)
+
+try:  # newer Ray versions raise these for an unreachable or lost actor
+    from ray.exceptions import ActorUnavailableError, ObjectLostError
+
+    _ACTOR_FAILURES: tuple[type[BaseException], ...] = (
+        RayActorError,
+        ActorUnavailableError,
+        ObjectLostError,
+        GetTimeoutError,
+        asyncio.TimeoutError,
+    )
+except ImportError:  # pragma: no cover - older Ray
+    _ACTOR_FAILURES = (RayActorError, GetTimeoutError, asyncio.TimeoutError)
+
+
+class PoolError(PwRayError):
+    """The simulator pool could not complete a call (every retry failed)."""
+
+
+@dataclass(eq=False)
+class _Slot:
+    index: int
+    handle: Any
+    keys: set[str] = field(default_factory=set)
+    in_flight: int = 0
+    generation: int = 0
+
+
+class SimulatorPool:
+    """N simulator actors shared by every question of a run."""
+
+    def __init__(self, config: PoolConfig, world: WorldConfig) -> None:
+        if not ray.is_initialized():
+            raise PoolError("Ray is not initialized: call ray.init() (or use pw_ray.ParallelWorld, which does)")
+        self.config = config
+        self.world = world
+        self._remote: Any = ray.remote(SimulatorActor)
+        self._slots = [_Slot(i, self._spawn()) for i in range(config.actors)]
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._capacity: asyncio.Condition | None = None
+        self.calls_started = 0
+        self.replaced = 0
+
+    def _spawn(self) -> Any:
+        # one CPU and one thread per actor: MuJoCo's renderer is bound to its thread
+        return self._remote.options(num_cpus=1, max_concurrency=1, max_restarts=0).remote(self.world)
+
+    @property
+    def handles(self) -> list[Any]:
+        return [s.handle for s in self._slots]
+
+    def _condition(self) -> asyncio.Condition:
+        loop = asyncio.get_running_loop()
+        if self._capacity is None or self._loop is not loop:  # asyncio primitives belong to one loop
+            self._loop, self._capacity = loop, asyncio.Condition()
+            for slot in self._slots:
+                slot.in_flight = 0
+        return self._capacity
+
+    def _pick(self, key: str, avoid: _Slot | None) -> _Slot | None:
+        free = [s for s in self._slots if s.in_flight < self.config.max_in_flight and s is not avoid]
+        if not free:
+            return None
+        # scene affinity first (no re-compiling, warm renderer), then the least loaded
+        return min(free, key=lambda s: (key not in s.keys, s.in_flight, s.index))
+
+    async def call(self, method: str, key: str, task: TaskRecord, *args: Any) -> Any:
+        """Run ``method`` on one actor, retrying on another when its actor fails."""
+        capacity = self._condition()
+        failed: _Slot | None = None
+        last_error: BaseException | None = None
+        for _attempt in range(self.config.max_retries + 1):
+            async with capacity:
+                slot = self._pick(key, failed)
+                while slot is None:
+                    await asyncio.wait_for(capacity.wait(), timeout=self.config.call_timeout_s)
+                    slot = self._pick(key, failed)
+                slot.in_flight += 1
+            generation = slot.generation
+            self.calls_started += 1
+            try:
+                ref = getattr(slot.handle, method).remote(key, None if key in slot.keys else task, *args)
+                result = await asyncio.wait_for(asyncio.wrap_future(ref.future()), timeout=self.config.call_timeout_s)
+                slot.keys.add(key)
+                return result
+            except RayTaskError as exc:
+                cause = exc.as_instanceof_cause()
+                if isinstance(cause, UnknownTaskKey):
+                    slot.keys.discard(key)  # a replacement that never saw the task: open it there
+                    last_error, failed = cause, None
+                    continue
+                raise cause from None
+            except _ACTOR_FAILURES as exc:
+                last_error, failed = exc, slot
+                self._replace(slot, generation, exc)
+            finally:
+                async with capacity:
+                    slot.in_flight = max(0, slot.in_flight - 1)
+                    capacity.notify_all()
+        raise PoolError(f"{method} failed after {self.config.max_retries + 1} attempts: {last_error}") from last_error
+
+    def _replace(self, slot: _Slot, generation: int, exc: BaseException) -> None:
+        if slot.generation != generation:  # another call already replaced this actor
+            return
+        log.warning("simulator actor %d failed (%s); replacing it", slot.index, type(exc).__name__)
+        with contextlib.suppress(Exception):  # it may be gone already
+            ray.kill(slot.handle, no_restart=True)
+        slot.handle, slot.keys, slot.generation = self._spawn(), set(), slot.generation + 1
+        self.replaced += 1
+
+    async def map(self, method: str, key: str, task: TaskRecord, items: Sequence[Any]) -> list[Any]:
+        """Split ``items`` into batches over the actors and return the results in order."""
+        size = self.config.batch_size
+        # spread small batches over every actor rather than filling one
+        size = max(1, min(size, -(-len(items) // max(1, len(self._slots)))))
+        batches = [list(items[i : i + size]) for i in range(0, len(items), size)]
+        parts = await asyncio.gather(*(self.call(method, key, task, batch) for batch in batches))
+        return [r for part in parts for r in part]
+
+    async def release(self, key: str) -> None:
+        """Let every actor drop the simulator of ``key`` (best effort)."""
+        for slot in self._slots:
+            if key in slot.keys:
+                slot.keys.discard(key)
+                slot.handle.close.remote(key)
+
+    def shutdown(self) -> None:
+        for slot in self._slots:
+            with contextlib.suppress(Exception):
+                ray.kill(slot.handle, no_restart=True)
+        self._slots = []
