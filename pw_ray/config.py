@@ -175,6 +175,9 @@ class PoolConfig(_Section):
     """A call that takes longer counts as a failure of its actor."""
     max_retries: int = Field(3, ge=0)
     """Times a batch is resubmitted after actor failures before the run fails."""
+    render_threads: int = Field(1, ge=0)
+    """Rasterizer threads of Mesa's CPU renderer per actor (``LP_NUM_THREADS``); 1 matches the one
+    CPU each actor reserves, 0 lets Mesa use every core."""
 
 
 class RunConfig(_Section):

@@ -69,7 +69,10 @@ class SimulatorPool:
 
     def _spawn(self) -> Any:
         # one CPU and one thread per actor: MuJoCo's renderer is bound to its thread
-        return self._remote.options(num_cpus=1, max_concurrency=1, max_restarts=0).remote(self.world)
+        env = {"LP_NUM_THREADS": str(self.config.render_threads)} if self.config.render_threads else {}
+        return self._remote.options(
+            num_cpus=1, max_concurrency=1, max_restarts=0, runtime_env={"env_vars": env} if env else None
+        ).remote(self.world)
 
     @property
     def handles(self) -> list[Any]:
