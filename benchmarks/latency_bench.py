@@ -24,14 +24,14 @@ from collections.abc import Sequence
 
 os.environ.setdefault("LP_NUM_THREADS", "1")
 
-import pw_ray  # noqa: E402
-from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View  # noqa: E402
-from pw_ray.cluster.pool import SimulatorPool  # noqa: E402
-from pw_ray.cluster.world import RayWorld  # noqa: E402
-from pw_ray.config import PoolConfig, SearchConfig, WorldConfig  # noqa: E402
-from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld  # noqa: E402
-from pw_ray.search.parallel_world import ParallelWorldSearch  # noqa: E402
-from pw_ray.search.result import SolveResult  # noqa: E402
+import pw_ray
+from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View
+from pw_ray.cluster.pool import SimulatorPool
+from pw_ray.cluster.world import RayWorld
+from pw_ray.config import PoolConfig, SearchConfig, WorldConfig
+from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
+from pw_ray.search.parallel_world import ParallelWorldSearch
+from pw_ray.search.result import SolveResult
 
 
 class FixedLatencyVerifier:

@@ -49,7 +49,7 @@ def main() -> None:
             by_sub = defaultdict(list)
             for task, result in zip(tasks, results, strict=True):
                 by_sub[task.small_task].append(result)
-            for big, small in subs:
+            for _category, small in subs:
                 rs = by_sub[small]
                 table[name][small] = {
                     "accuracy": sum(bool(r.correct) for r in rs) / len(rs),
@@ -63,7 +63,7 @@ def main() -> None:
     header = f"{'subcategory':28s}" + "".join(f" | {n:>11s}" for n in args.variants)
     print(header)
     print("-" * len(header))
-    for big, small in subs:
+    for _category, small in subs:
         cells = "".join(f" | {table[n][small]['accuracy']:5.0%} {table[n][small]['steps']:5.1f}" for n in args.variants)
         print(f"{small:28s}{cells}")
     print(f"{'overall':28s}" + "".join(f" | {table[n]['_overall']['accuracy']:11.1%}" for n in args.variants))
