@@ -58,3 +58,11 @@ def test_shipped_world_configs_load_and_default_yaml_matches_the_code() -> None:
     for path in sorted(root.glob("*.yaml")):
         RunConfig.from_yaml(path)
     assert RunConfig.from_yaml(root / "default.yaml") == RunConfig()
+
+
+def test_search_presets_load() -> None:
+    root = Path(__file__).resolve().parents[1] / "configs" / "search"
+    loaded = {p.stem: RunConfig.from_yaml(p) for p in sorted(root.glob("*.yaml"))}
+    assert loaded["paper"].search == RunConfig().search
+    assert [loaded[f"fixed_k{k}"].search.schedule.fixed_k for k in (2, 3, 4)] == [2, 3, 4]
+    assert loaded["active"].method == "active" and loaded["passive"].method == "passive"

@@ -102,7 +102,13 @@ class SimulatorPool:
             async with capacity:
                 slot = self._pick(key, failed)
                 while slot is None:
-                    await asyncio.wait_for(capacity.wait(), timeout=self.config.call_timeout_s)
+                    try:
+                        await asyncio.wait_for(capacity.wait(), timeout=self.config.call_timeout_s)
+                    except asyncio.TimeoutError:
+                        raise PoolError(
+                            f"no simulator actor became free within {self.config.call_timeout_s} s "
+                            f"({len(self._slots)} actors, {self.config.max_in_flight} calls each)"
+                        ) from None
                     slot = self._pick(key, failed)
                 slot.in_flight += 1
             generation = slot.generation

@@ -1,0 +1,2 @@
+# The Passive Single-View baseline: one answer from the start view.
+method: passive

@@ -1,0 +1,43 @@
+"""ParallelWorld's configuration surface (in-process pool: no Ray needed here)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from pw_ray import ParallelWorld, RunConfig, load_tasks
+from pw_ray.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_defaults_are_the_paper_and_offline() -> None:
+    pw = ParallelWorld()
+    assert pw.config.method == "parallelworld" and pw.config.agents == "offline"
+    assert (pw.config.search.max_steps, pw.config.search.gamma) == (15, 0.8)
+    assert pw.config.search.schedule.kind == "alternating"
+
+
+def test_keyword_overrides_and_yaml_paths() -> None:
+    pw = ParallelWorld(ROOT / "configs" / "search" / "fixed_k3.yaml", method="active", concurrency=2)
+    assert (pw.config.method, pw.config.concurrency, pw.config.search.schedule.fixed_k) == ("active", 2, 3)
+    assert ParallelWorld(schedule=4).config.search.schedule.fixed_k == 4
+    assert ParallelWorld(schedule="fixed").config.search.schedule.kind == "fixed"
+    with pytest.raises(ConfigError, match=r"unknown ParallelWorld option\(s\) \['colour'\]"):
+        ParallelWorld(colour="red")
+    with pytest.raises(ConfigError, match="method"):
+        ParallelWorld(method="magic")
+    with pytest.raises(ConfigError, match="unknown agents backend 'gpt'.*offline"):
+        ParallelWorld(agents="gpt")
+
+
+def test_solve_in_process() -> None:
+    task = load_tasks("builtin:mini").by_id("contact-001")
+    pw = ParallelWorld(RunConfig(pool={"backend": "local"}))  # type: ignore[arg-type]
+    result = pw.solve(task)
+    assert result.method == "parallelworld" and result.correct is not None
+    assert result.route and len(result.checkpoints) == result.stats.steps
+    assert {n["id"] for n in result.nodes} >= {0}
+    with pytest.raises(ConfigError, match="unknown method"):
+        pw.solve(task, method="magic")
