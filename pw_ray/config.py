@@ -180,13 +180,72 @@ class PoolConfig(_Section):
     CPU each actor reserves, 0 lets Mesa use every core."""
 
 
+class Price(_Section):
+    """Price of one model, in dollars per million tokens."""
+
+    input: float = Field(0.0, ge=0)
+    """Dollars per million input tokens."""
+    output: float = Field(0.0, ge=0)
+    """Dollars per million output tokens."""
+
+
+class ProviderConfig(_Section):
+    """A vision-language model API (used when ``agents`` is not ``offline``)."""
+
+    name: str = "openai"
+    """Provider id; the cluster-wide rate limit is shared per (name, model)."""
+    api: Literal["openai", "anthropic"] = "openai"
+    """Wire format: OpenAI-compatible Chat Completions (OpenAI, vLLM, SGLang, Gemini) or Anthropic Messages."""
+    base_url: str = "https://api.openai.com/v1"
+    """API root; requests go to ``{base_url}/chat/completions`` or ``{base_url}/messages``."""
+    api_key_env: str = "OPENAI_API_KEY"
+    """Environment variable holding the API key (empty: send no key, e.g. a local server)."""
+    verifier_model: str = "gpt-5.5"
+    """Model that ranks candidates."""
+    answer_model: str = "gpt-5.4"
+    """Model that answers (and drives the Active baseline)."""
+    structured_output: bool = True
+    """Send ``response_format: json_schema`` (strict); off for servers without it."""
+    image_format: Literal["png", "jpeg"] = "png"
+    """How images are encoded for the request."""
+    image_detail: Literal["auto", "low", "high"] = "auto"
+    """OpenAI ``image_url.detail``."""
+    max_tokens: int = Field(1024, ge=1)
+    """Output token limit per call."""
+    temperature: float = Field(0.0, ge=0, le=2)
+    """Sampling temperature."""
+    timeout_s: float = Field(60.0, gt=0)
+    """Per-request timeout."""
+    max_retries: int = Field(4, ge=0)
+    """Retries of a transient failure."""
+    max_server_delay_s: float = Field(120.0, ge=0)
+    """Longest server-requested retry delay honoured; a longer one fails the call."""
+    requests_per_minute: int = Field(500, ge=1)
+    """Cluster-wide request limit per model."""
+    tokens_per_minute: int = Field(2_000_000, ge=1)
+    """Cluster-wide token limit per model (estimated before, reconciled after each call)."""
+    max_concurrency: int = Field(32, ge=1)
+    """Cluster-wide requests in flight per model."""
+    window_s: float = Field(60.0, gt=0)
+    """Length of the rate-limit window (requests and tokens per window of this length)."""
+    max_images_per_request: int = Field(16, ge=2)
+    """Larger frontiers are ranked in chunks, then the chunk winners in a final call."""
+    anthropic_version: str = "2023-06-01"
+    """``anthropic-version`` header."""
+    prices: dict[str, Price] = Field(default_factory=dict)
+    """Price table per model name, for cost estimates."""
+
+
 class RunConfig(_Section):
     """Root of a pw_ray configuration. Load from YAML with :meth:`from_yaml`."""
 
     method: Literal["parallelworld", "active", "passive"] = "parallelworld"
     """Which method ``ParallelWorld.solve`` runs."""
     agents: str = "offline"
-    """Agent backend: ``offline`` (no network) or a provider preset."""
+    """Agent backend: ``offline`` (no network), ``vlm`` (the ``provider`` section), or a provider
+    preset: a name from ``configs/providers/`` or a path to such a YAML file."""
+    provider: ProviderConfig = ProviderConfig()
+    """The model API for ``agents: vlm``."""
     concurrency: int = Field(4, ge=1)
     """Questions solved at once by ``solve_many``."""
     world: WorldConfig = WorldConfig()

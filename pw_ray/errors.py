@@ -16,7 +16,11 @@ translated at the boundary (``raise ... from exc``) so callers need to catch onl
     │   ├── ActionParseError     an action name does not parse
     │   └── ActionNotExecutable  the action's preconditions do not hold in this state
     ├── RenderError              the offscreen renderer failed
-    └── TaskError                a task file or record is invalid (names file, record, field)
+    ├── TaskError                a task file or record is invalid (names file, record, field)
+    └── VLMError                 a model API call failed
+        ├── VLMRequestError      the request cannot succeed as sent (auth, quota, bad request, ...)
+        ├── VLMRetryError        retries ran out, or the server asked to wait too long
+        └── VLMResponseError     the reply could not be read (not JSON, no content)
 """
 
 from __future__ import annotations
@@ -79,3 +83,23 @@ class RenderError(PwRayError):
 
 class TaskError(PwRayError):
     """A task file or record is invalid; the message names the file, the record and the field."""
+
+
+class VLMError(PwRayError):
+    """A model API call failed. Messages never contain API keys."""
+
+    def __init__(self, message: str, *, status: int | None = None) -> None:
+        super().__init__(message)
+        self.status = status
+
+
+class VLMRequestError(VLMError):
+    """The request cannot succeed as sent: fix the key, quota, model name or request."""
+
+
+class VLMRetryError(VLMError):
+    """Transient failures outlasted the retries, or the server asked for a longer wait than allowed."""
+
+
+class VLMResponseError(VLMError):
+    """The server answered, but the reply could not be read."""

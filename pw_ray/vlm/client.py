@@ -1,0 +1,211 @@
+"""Async HTTP clients for OpenAI-compatible Chat Completions and Anthropic Messages.
+
+One :class:`VLMClient` per provider and process. It waits on the rate limiter before every
+attempt, retries transient failures the way the official SDKs do, pauses every worker after a
+429 that names a delay, and fails fast with a message that says what to fix when retrying cannot
+help. The API key is read from the environment variable the config names, and never appears in
+messages, reprs or logs. ``transport`` is the test seam (``httpx.MockTransport``).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import random
+import time
+from collections.abc import Mapping
+from typing import Any, Protocol
+
+import httpx
+
+from pw_ray.config import ProviderConfig
+from pw_ray.errors import VLMError, VLMRequestError, VLMResponseError, VLMRetryError
+from pw_ray.vlm import retry
+from pw_ray.vlm.messages import Prompt, Reply, anthropic_body, openai_body, parse_anthropic, parse_openai
+
+
+class Limiter(Protocol):
+    async def acquire(self, tokens: int) -> int: ...
+
+    async def release(
+        self, gid: int, used_tokens: int | None = None, headers: Mapping[str, str] | None = None
+    ) -> None: ...
+
+    async def pause(self, seconds: float) -> None: ...
+
+
+class ActorLimiter:
+    """A :class:`Limiter` backed by the named Ray limiter actor."""
+
+    def __init__(self, handle: Any) -> None:
+        self.handle = handle
+
+    async def acquire(self, tokens: int) -> int:
+        return int(await self.handle.acquire.remote(tokens))
+
+    async def release(self, gid: int, used_tokens: int | None = None, headers: Mapping[str, str] | None = None) -> None:
+        await self.handle.release.remote(gid, used_tokens, dict(headers or {}))
+
+    async def pause(self, seconds: float) -> None:
+        await self.handle.pause.remote(seconds)
+
+
+FAIL_FAST = {
+    400: "the request was rejected as malformed; check the model supports images and the request options",
+    401: "the API key was rejected; check the environment variable named by provider.api_key_env",
+    403: "the API key may not use this model or endpoint; check the key's permissions",
+    404: "the endpoint or model was not found; check provider.base_url and the model names",
+}
+
+
+class VLMClient:
+    """Sends prompts to one provider."""
+
+    def __init__(
+        self,
+        config: ProviderConfig,
+        limiters: Mapping[str, Limiter] | None = None,
+        transport: httpx.AsyncBaseTransport | None = None,
+        rng: random.Random | None = None,
+    ) -> None:
+        self.config = config
+        self.limiters = dict(limiters or {})
+        self._transport = transport
+        self._rng = rng or random.Random()
+        self._http: httpx.AsyncClient | None = None
+
+    def __repr__(self) -> str:  # no key, ever
+        return f"VLMClient(name={self.config.name!r}, api={self.config.api!r}, base_url={self.config.base_url!r})"
+
+    def _client(self) -> httpx.AsyncClient:
+        if self._http is None or self._http.is_closed:
+            self._http = httpx.AsyncClient(transport=self._transport, timeout=httpx.Timeout(self.config.timeout_s))
+        return self._http
+
+    async def aclose(self) -> None:
+        if self._http is not None:
+            await self._http.aclose()
+
+    def _headers(self) -> dict[str, str]:
+        headers = {"content-type": "application/json"}
+        key = os.environ.get(self.config.api_key_env, "") if self.config.api_key_env else ""
+        if self.config.api_key_env and not key:
+            raise VLMRequestError(
+                f"provider {self.config.name!r}: environment variable {self.config.api_key_env} is not set"
+            )
+        if self.config.api == "anthropic":
+            headers["anthropic-version"] = self.config.anthropic_version
+            if key:
+                headers["x-api-key"] = key
+        elif key:
+            headers["authorization"] = f"Bearer {key}"
+        return headers
+
+    def _url(self) -> str:
+        base = self.config.base_url.rstrip("/")
+        return f"{base}/messages" if self.config.api == "anthropic" else f"{base}/chat/completions"
+
+    async def complete(self, prompt: Prompt, model: str) -> Reply:
+        """One call, retried on transient failure. Raises a :class:`VLMError` subclass."""
+        cfg = self.config
+        body = anthropic_body(prompt, model, cfg) if cfg.api == "anthropic" else openai_body(prompt, model, cfg)
+        payload = json.dumps(body).encode()
+        headers = self._headers()
+        limiter = self.limiters.get(model)
+        estimate = prompt.estimated_tokens(cfg.max_tokens)
+        started = time.perf_counter()
+        rate_limited = 0
+        last: str = ""
+        for attempt in range(cfg.max_retries + 1):
+            gid = await limiter.acquire(estimate) if limiter else None
+            response_headers: Mapping[str, str] = {}
+            used: int | None = None
+            try:
+                try:
+                    response = await self._client().post(self._url(), content=payload, headers=headers)
+                except httpx.TimeoutException:
+                    last = f"timed out after {cfg.timeout_s} s"
+                    delay = retry.backoff(attempt, self._rng)
+                except httpx.TransportError as exc:
+                    last = f"connection failed ({type(exc).__name__})"
+                    delay = retry.backoff(attempt, self._rng)
+                else:
+                    response_headers = response.headers
+                    status = response.status_code
+                    if status < 300:
+                        text, usage = self._parse(response)
+                        used = usage.input_tokens + usage.output_tokens or None
+                        return Reply(
+                            text=text,
+                            usage=usage,
+                            model=model,
+                            latency_s=time.perf_counter() - started,
+                            retries=attempt,
+                            rate_limited=rate_limited,
+                            images=prompt.images,
+                            cost=self.cost(model, usage.input_tokens, usage.output_tokens),
+                        )
+                    code, message = _error_info(response)
+                    if status == 429 and code == "insufficient_quota":
+                        raise VLMRequestError(
+                            f"provider {cfg.name!r}: the account's quota is exhausted (insufficient_quota); "
+                            "add credit or raise the quota, then rerun",
+                            status=status,
+                        )
+                    if status in FAIL_FAST and not retry.should_retry(status, response.headers):
+                        raise VLMRequestError(
+                            f"provider {cfg.name!r}: HTTP {status}: {FAIL_FAST[status]} ({message})", status=status
+                        )
+                    if not retry.should_retry(status, response.headers):
+                        raise VLMRequestError(f"provider {cfg.name!r}: HTTP {status}: {message}", status=status)
+                    asked = retry.server_delay(response.headers)
+                    if asked is not None and asked > cfg.max_server_delay_s:
+                        raise VLMRetryError(
+                            f"provider {cfg.name!r}: HTTP {status}: the server asked to retry after {asked:.0f} s, "
+                            f"longer than provider.max_server_delay_s = {cfg.max_server_delay_s:.0f} s",
+                            status=status,
+                        )
+                    if status == 429:
+                        rate_limited += 1
+                        if asked is not None and limiter is not None:
+                            await limiter.pause(asked)  # every worker waits, not only this one
+                    delay = asked if asked is not None else retry.backoff(attempt, self._rng)
+                    last = f"HTTP {status}: {message}"
+            finally:
+                if limiter is not None and gid is not None:
+                    await limiter.release(gid, used, response_headers)
+            if attempt == cfg.max_retries:
+                break
+            await asyncio.sleep(delay)
+        raise VLMRetryError(f"provider {cfg.name!r}: gave up after {cfg.max_retries + 1} attempts; last: {last}")
+
+    def _parse(self, response: httpx.Response) -> tuple[str, Any]:
+        try:
+            data = response.json()
+        except (json.JSONDecodeError, ValueError) as exc:
+            raise VLMResponseError(
+                f"provider {self.config.name!r}: the reply is not JSON: {response.text[:200]!r}"
+            ) from exc
+        return parse_anthropic(data) if self.config.api == "anthropic" else parse_openai(data)
+
+    def cost(self, model: str, input_tokens: int, output_tokens: int) -> float:
+        price = self.config.prices.get(model)
+        if price is None:
+            return 0.0
+        return (input_tokens * price.input + output_tokens * price.output) / 1_000_000
+
+
+def _error_info(response: httpx.Response) -> tuple[str, str]:
+    """(error code, message) from an error reply of either API."""
+    try:
+        data = response.json()
+    except (json.JSONDecodeError, ValueError):
+        return "", response.text[:200]
+    err = data.get("error") if isinstance(data, dict) else None
+    if isinstance(err, dict):
+        return str(err.get("code") or err.get("type") or ""), str(err.get("message") or "")[:300]
+    return "", json.dumps(data)[:200]
+
+
+__all__ = ["ActorLimiter", "Limiter", "VLMClient", "VLMError"]

@@ -1,0 +1,195 @@
+"""VLMClient against a real loopback server: request bodies, retries, fail-fast errors, secrets."""
+
+from __future__ import annotations
+
+import asyncio
+import base64
+import email.utils
+import logging
+import time
+
+import pytest
+
+from pw_ray.config import Price, ProviderConfig
+from pw_ray.errors import VLMRequestError, VLMResponseError, VLMRetryError
+from pw_ray.vlm.client import VLMClient
+from pw_ray.vlm.messages import Image, Prompt, extract_json
+
+from .server import LoopbackServer, Scripted
+
+KEY = "sk-test-SECRET-4c0ffee"
+PNG = b"\x89PNG\r\n\x1a\nfake-image-bytes"
+SCHEMA = {
+    "type": "object",
+    "properties": {"answer": {"type": "string"}},
+    "required": ["answer"],
+    "additionalProperties": False,
+}
+PROMPT = Prompt("You are careful.", ("Question: which?", Image("view 1", PNG), Image("view 2", PNG)), SCHEMA, "answer")
+
+
+@pytest.fixture()
+def server():  # type: ignore[no-untyped-def]
+    with LoopbackServer() as s:
+        yield s
+
+
+@pytest.fixture(autouse=True)
+def api_key(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("PW_TEST_KEY", KEY)
+
+
+def provider(server: LoopbackServer, **kw: object) -> ProviderConfig:
+    base = {"name": "test", "base_url": server.url, "api_key_env": "PW_TEST_KEY", "timeout_s": 2.0, "max_retries": 3}
+    return ProviderConfig.model_validate({**base, **kw})
+
+
+def call(cfg: ProviderConfig, prompt: Prompt = PROMPT, model: str = "m1") -> object:
+    async def go() -> object:
+        client = VLMClient(cfg)
+        try:
+            return await client.complete(prompt, model)
+        finally:
+            await client.aclose()
+
+    return asyncio.run(go())
+
+
+def test_openai_request_body_and_headers(server: LoopbackServer) -> None:
+    reply = call(provider(server, image_detail="high", prices={"m1": Price(input=2.0, output=8.0)}))
+    (arrival,) = server.arrivals
+    assert arrival.path == "/v1/chat/completions"
+    assert arrival.headers["authorization"] == f"Bearer {KEY}"
+    body = arrival.body
+    assert body["model"] == "m1" and body["messages"][0] == {"role": "system", "content": "You are careful."}
+    content = body["messages"][1]["content"]
+    images = [c for c in content if c["type"] == "image_url"]
+    assert [c["text"] for c in content if c["type"] == "text"] == ["Question: which?", "[view 1]", "[view 2]"]
+    assert len(images) == 2 and images[0]["image_url"]["detail"] == "high"
+    assert images[0]["image_url"]["url"] == "data:image/png;base64," + base64.b64encode(PNG).decode()
+    assert body["response_format"] == {
+        "type": "json_schema",
+        "json_schema": {"name": "answer", "schema": SCHEMA, "strict": True},
+    }
+    assert reply.usage.input_tokens == 120 and reply.images == 2  # type: ignore[attr-defined]
+    assert reply.cost == pytest.approx((120 * 2 + 30 * 8) / 1e6)  # type: ignore[attr-defined]
+    call(provider(server, structured_output=False))
+    assert "response_format" not in server.arrivals[-1].body
+
+
+def test_anthropic_request_body_and_headers(server: LoopbackServer) -> None:
+    reply = call(provider(server, api="anthropic"))
+    (arrival,) = server.arrivals
+    assert arrival.path == "/v1/messages"
+    assert arrival.headers["x-api-key"] == KEY and arrival.headers["anthropic-version"] == "2023-06-01"
+    assert "authorization" not in {k.lower() for k in arrival.headers}
+    body = arrival.body
+    blocks = body["messages"][0]["content"]
+    image = next(b for b in blocks if b["type"] == "image")
+    assert image["source"] == {"type": "base64", "media_type": "image/png", "data": base64.b64encode(PNG).decode()}
+    assert "JSON schema" in body["system"] and body["max_tokens"] == 1024
+    assert extract_json(reply.text)["answer"] == "pencil"  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize(
+    "headers",
+    [{"retry-after-ms": "300"}, {"retry-after": "0.3"}],
+    ids=["retry-after-ms", "retry-after seconds"],
+)
+def test_429_waits_the_server_delay(server: LoopbackServer, headers: dict[str, str]) -> None:
+    server.script(Scripted(429, {"error": {"message": "slow down", "code": "rate_limit_exceeded"}}, headers))
+    reply = call(provider(server))
+    first, second = server.arrivals
+    assert second.time - first.time >= 0.3
+    assert reply.retries == 1 and reply.rate_limited == 1  # type: ignore[attr-defined]
+
+
+def test_429_with_an_http_date(server: LoopbackServer) -> None:
+    when = email.utils.formatdate(time.time() + 1.2, usegmt=True)  # whole seconds: waits 0.2-1.2 s
+    server.script(Scripted(429, {"error": {"message": "later"}}, {"retry-after": when}))
+    call(provider(server))
+    first, second = server.arrivals
+    assert second.time - first.time >= 0.15
+
+
+def test_5xx_are_retried_with_backoff_and_x_should_retry_is_obeyed(server: LoopbackServer) -> None:
+    server.script(Scripted(500, {"error": {"message": "boom"}}), Scripted(503, "upstream down"))
+    reply = call(provider(server))
+    assert len(server.arrivals) == 3 and reply.retries == 2  # type: ignore[attr-defined]
+    server.script(Scripted(500, {"error": {"message": "do not"}}, {"x-should-retry": "false"}))
+    with pytest.raises(VLMRequestError, match="HTTP 500"):
+        call(provider(server))
+    assert len(server.arrivals) == 4
+
+
+def test_retries_run_out(server: LoopbackServer) -> None:
+    server.script(*[Scripted(502, "bad gateway")] * 3)
+    with pytest.raises(VLMRetryError, match="gave up after 3 attempts; last: HTTP 502"):
+        call(provider(server, max_retries=2))
+
+
+def test_a_reply_slower_than_the_timeout_is_retried(server: LoopbackServer) -> None:
+    server.script(Scripted(delay=1.5))
+    reply = call(provider(server, timeout_s=0.5))
+    assert len(server.arrivals) == 2 and reply.retries == 1  # type: ignore[attr-defined]
+
+
+def test_malformed_json_reply(server: LoopbackServer) -> None:
+    server.script(Scripted(200, "{this is not json"))
+    with pytest.raises(VLMResponseError, match="not JSON"):
+        call(provider(server))
+    server.script(Scripted(200, {"choices": []}))
+    with pytest.raises(VLMResponseError, match="no choices"):
+        call(provider(server))
+
+
+def test_fail_fast_errors_say_what_to_fix(server: LoopbackServer) -> None:
+    server.script(Scripted(429, {"error": {"message": "You exceeded your quota", "code": "insufficient_quota"}}))
+    with pytest.raises(VLMRequestError, match="quota is exhausted"):
+        call(provider(server))
+    assert len(server.arrivals) == 1  # not retried
+    server.script(Scripted(401, {"error": {"message": "Incorrect API key provided"}}))
+    with pytest.raises(VLMRequestError, match="PW_TEST_KEY|api_key_env"):
+        call(provider(server))
+    server.script(Scripted(404, {"error": {"message": "model not found"}}))
+    with pytest.raises(VLMRequestError, match="base_url and the model names"):
+        call(provider(server))
+    assert len(server.arrivals) == 3
+
+
+def test_an_over_long_retry_delay_is_not_waited_for(server: LoopbackServer) -> None:
+    server.script(Scripted(429, {"error": {"message": "come back tomorrow"}}, {"retry-after": "3600"}))
+    started = time.perf_counter()
+    with pytest.raises(VLMRetryError, match=r"retry after 3600 s, longer than provider.max_server_delay_s = 120 s"):
+        call(provider(server))
+    assert time.perf_counter() - started < 2 and len(server.arrivals) == 1
+
+
+def test_missing_key_variable(server: LoopbackServer, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("PW_TEST_KEY")
+    with pytest.raises(VLMRequestError, match="PW_TEST_KEY is not set"):
+        call(provider(server))
+    call(provider(server, api_key_env=""))  # a local server without keys
+    assert "authorization" not in {k.lower() for k in server.arrivals[-1].headers}
+
+
+def test_the_key_never_leaks(server: LoopbackServer, caplog: pytest.LogCaptureFixture) -> None:
+    caplog.set_level(logging.DEBUG)
+    texts: list[str] = []
+    for scripted in (Scripted(401, {"error": {"message": "bad key"}}), Scripted(500, "x"), Scripted(200, "{bad")):
+        server.script(scripted, *([scripted] * 3))
+        try:
+            texts.append(repr(call(provider(server, max_retries=0))))
+        except Exception as exc:  # every error text is checked
+            texts += [str(exc), repr(exc)]
+    cfg = provider(server)
+    texts += [repr(cfg), repr(VLMClient(cfg)), cfg.model_dump_json(), caplog.text]
+    assert texts and all(KEY not in t for t in texts)
+
+
+def test_json_extraction_fallback() -> None:
+    assert extract_json('{"a": 1}') == {"a": 1}
+    assert extract_json('Sure! ```json\n{"a": [1, 2]}\n``` hope that helps') == {"a": [1, 2]}
+    assert extract_json('The answer: {"a": "x}y", "b": {"c": "\\"q\\""}} -- done') == {"a": "x}y", "b": {"c": '"q"'}}
+    with pytest.raises(VLMResponseError, match="no JSON object"):
+        extract_json("I cannot answer that.")
