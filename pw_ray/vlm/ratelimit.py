@@ -10,7 +10,6 @@ every node waits on the same one.
 from __future__ import annotations
 
 import asyncio
-import collections
 import contextlib
 import email.utils
 import re
@@ -18,9 +17,8 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-#: Grants are spaced as if the window were this much longer, so that network jitter between
-#: the grant and the server's arrival never makes the server see more than the limit.
-JITTER_MARGIN_S = 0.05
+#: A grant never released (its worker died) stops counting as in flight after this long.
+STALE_AFTER_S = 600.0
 
 
 @dataclass(frozen=True)
@@ -31,64 +29,82 @@ class Limits:
     window_s: float = 60.0
 
 
+@dataclass
+class _Grant:
+    at: float
+    tokens: int
+    released: float | None = None
+
+
 class RateLimiter:
-    """Decides when the next call may go."""
+    """Decides when the next call may go.
+
+    A call's arrival at the server lies somewhere between its grant and its release (the reply
+    comes after the request arrived), so a call counts against the window from its grant until
+    ``window_s`` after its release. A new call goes only while fewer than ``requests`` calls (and
+    fewer than ``tokens`` tokens) count; then no window of the server's clock can see more than
+    the limit, whatever the network delays.
+    """
 
     def __init__(self, limits: Limits, clock: Callable[[], float] = time.monotonic) -> None:
         self.limits = limits
         self.clock = clock
-        self._grants: collections.deque[tuple[float, int, int]] = collections.deque()  # (time, id, tokens)
-        self._tokens: dict[int, int] = {}
-        self._in_flight = 0
+        self._grants: dict[int, _Grant] = {}
         self._next_id = 0
         self.paused_until = 0.0
         self.granted = 0
         self.pauses = 0
 
-    def _trim(self, now: float) -> None:
-        horizon = now - (self.limits.window_s + JITTER_MARGIN_S)
-        while self._grants and self._grants[0][0] <= horizon:
-            _, gid, _ = self._grants.popleft()
-            self._tokens.pop(gid, None)
+    def _counting(self, now: float) -> list[_Grant]:
+        horizon = now - self.limits.window_s
+        for gid in [g for g, grant in self._grants.items() if _end(grant) <= horizon]:
+            del self._grants[gid]
+        return list(self._grants.values())
+
+    def in_flight(self) -> int:
+        now = self.clock()
+        return sum(1 for g in self._grants.values() if g.released is None and now - g.at < STALE_AFTER_S)
 
     def wait_time(self, tokens: int) -> float:
-        """Seconds until a call of ``tokens`` may go (0 when it may go now)."""
+        """Seconds until a call of ``tokens`` may go (0 when it may go now; a short poll when
+        only a release can free the limit)."""
         now = self.clock()
-        self._trim(now)
+        counting = self._counting(now)
         waits = [self.paused_until - now]
-        window = self.limits.window_s + JITTER_MARGIN_S
-        if len(self._grants) >= self.limits.requests:
-            waits.append(self._grants[len(self._grants) - self.limits.requests][0] + window - now)
-        used = sum(self._tokens.values())
-        if used + tokens > self.limits.tokens and self._grants:
-            # wait until enough old grants leave the window
-            freed, at = used, now
-            for t, gid, _ in self._grants:
-                freed -= self._tokens.get(gid, 0)
-                at = t + window
+        released = sorted(_end(g) for g in counting if g.released is not None)
+        unreleased = len(counting) - len(released)
+        excess = len(counting) - self.limits.requests + 1
+        if excess > 0:
+            waits.append(released[excess - 1] + self.limits.window_s - now if excess <= len(released) else POLL_S)
+        used = sum(g.tokens for g in counting)
+        if counting and used + min(tokens, self.limits.tokens) > self.limits.tokens:
+            freed, wait = used, POLL_S
+            for g in sorted((g for g in counting if g.released is not None), key=_end):
+                freed -= g.tokens
                 if freed + tokens <= self.limits.tokens:
+                    wait = _end(g) + self.limits.window_s - now
                     break
-            waits.append(at - now)
-        if self._in_flight >= self.limits.concurrency:
-            waits.append(0.01)  # woken by release(); poll as a fallback
+            waits.append(wait)
+        if self.in_flight() >= self.limits.concurrency or (unreleased and unreleased >= self.limits.requests):
+            waits.append(POLL_S)
         return max(0.0, *waits)
 
     def grant(self, tokens: int) -> int:
         """Record a call going now; returns its id (for :meth:`release`)."""
         gid = self._next_id
         self._next_id += 1
-        tokens = min(tokens, self.limits.tokens)  # one over-sized call still goes, alone
-        self._grants.append((self.clock(), gid, tokens))
-        self._tokens[gid] = tokens
-        self._in_flight += 1
+        self._grants[gid] = _Grant(self.clock(), min(tokens, self.limits.tokens))  # an over-sized call goes alone
         self.granted += 1
         return gid
 
     def release(self, gid: int, used_tokens: int | None = None) -> None:
         """A call finished; reconcile its token estimate with the reported usage."""
-        self._in_flight = max(0, self._in_flight - 1)
-        if used_tokens is not None and gid in self._tokens:
-            self._tokens[gid] = used_tokens
+        grant = self._grants.get(gid)
+        if grant is None:
+            return
+        grant.released = self.clock()
+        if used_tokens is not None:
+            grant.tokens = used_tokens
 
     def pause(self, seconds: float) -> None:
         """Nobody sends for ``seconds`` (e.g. after a 429 that named a delay)."""
@@ -113,6 +129,17 @@ class RateLimiter:
                 delay = parse_reset(reset)
                 if delay is not None:
                     self.pause(min(delay, self.limits.window_s))
+
+
+#: How often a waiter re-checks when only a release (which also wakes it) can free the limit.
+POLL_S = 0.05
+
+
+def _end(grant: _Grant) -> float:
+    """When a grant stops being able to arrive: its release, or in flight (counts as now)."""
+    if grant.released is not None:
+        return grant.released
+    return grant.at + STALE_AFTER_S
 
 
 def parse_reset(value: str, now: float | None = None) -> float | None:
