@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from pw_ray.agents import build_agents
+from pw_ray.agents.vlm import Ledger, VLMBackend, vlm_agents
 from pw_ray.config import RunConfig, ScheduleConfig, format_validation_error
 from pw_ray.errors import ConfigError
 from pw_ray.search.baselines import active, passive
@@ -23,6 +24,8 @@ from pw_ray.search.local import LocalWorld
 from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.search.result import SolveResult
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.vlm.messages import Prompt, Reply
+from pw_ray.vlm.presets import load_preset
 
 METHODS = ("parallelworld", "active", "passive")
 
@@ -40,6 +43,13 @@ def _schedule(value: Any) -> ScheduleConfig:
     if isinstance(value, dict):
         return ScheduleConfig.model_validate(value)
     raise ConfigError(f"schedule must be 'alternating', 'fixed', an int K or a mapping, got {value!r}")
+
+
+def _account(result: SolveResult, ledger: Ledger) -> None:
+    s = result.stats
+    s.model_calls, s.input_tokens, s.output_tokens = ledger.calls, ledger.input_tokens, ledger.output_tokens
+    s.images_sent, s.model_retries, s.rate_limited = ledger.images, ledger.retries, ledger.rate_limited
+    s.invalid_replies, s.cost = ledger.invalid_replies, ledger.cost
 
 
 def resolve_config(config: RunConfig | str | Path | None = None, **overrides: Any) -> RunConfig:
@@ -85,17 +95,50 @@ class ParallelWorld:
 
     def __init__(self, config: RunConfig | str | Path | None = None, **overrides: Any) -> None:
         self.config = resolve_config(config, **overrides)
-        self.agents = build_agents(self.config.agents)
         self._pool: Any = None
+        self._workers: list[Any] = []
+        self._next_worker = 0
+        self._vlm: VLMBackend | None = None
+        if self.config.agents == "offline":
+            self.agents = build_agents("offline")
+        else:
+            provider = self.config.provider if self.config.agents == "vlm" else load_preset(self.config.agents)
+            self.provider = provider
+            self.agents, self._vlm = vlm_agents(provider, self._complete)
+
+    async def _complete(self, prompt: Prompt, model: str) -> Reply:
+        """Send a prompt through the VLM worker actors (started on first use), round robin."""
+        if not self._workers:
+            self._ensure_ray()
+            from pw_ray.vlm.worker import start_workers
+
+            provider = self.provider
+            self._workers = start_workers(provider, [provider.verifier_model, provider.answer_model], provider.workers)
+        worker = self._workers[self._next_worker % len(self._workers)]
+        self._next_worker += 1
+        try:
+            reply: Reply = await worker.complete.remote(prompt, model)
+        except Exception as exc:
+            from ray.exceptions import RayTaskError
+
+            if isinstance(exc, RayTaskError):
+                raise exc.as_instanceof_cause() from None
+            raise
+        return reply
 
     # -- lifecycle -------------------------------------------------------------------------
 
     def _ensure_pool(self) -> Any:
         if self.config.pool.backend == "local" or self._pool is not None:
             return self._pool
-        import ray
-
         from pw_ray.cluster.pool import SimulatorPool
+
+        self._ensure_ray()
+        self._pool = SimulatorPool(self.config.pool, self.config.world)
+        return self._pool
+
+    def _ensure_ray(self) -> None:
+        import ray
 
         if not ray.is_initialized():
             gl = os.environ.get("MUJOCO_GL", "egl")
@@ -105,13 +148,17 @@ class ParallelWorld:
                 log_to_driver=False,
                 runtime_env={"env_vars": {"MUJOCO_GL": gl, "PYOPENGL_PLATFORM": gl}},
             )
-        self._pool = SimulatorPool(self.config.pool, self.config.world)
-        return self._pool
 
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown()
             self._pool = None
+        if self._workers:
+            import ray
+
+            for worker in self._workers:
+                ray.kill(worker, no_restart=True)
+            self._workers = []
 
     def __enter__(self) -> ParallelWorld:
         return self
@@ -137,10 +184,14 @@ class ParallelWorld:
         world = self._world(task)
         try:
             if method == "passive":
-                return await passive(task, world, self.agents)
-            if method == "active":
-                return await active(task, world, self.agents, self.config.active)
-            return await ParallelWorldSearch(self.config.search, self.agents).solve(task, world)
+                result = await passive(task, world, self.agents)
+            elif method == "active":
+                result = await active(task, world, self.agents, self.config.active)
+            else:
+                result = await ParallelWorldSearch(self.config.search, self.agents).solve(task, world)
+            if self._vlm is not None:
+                _account(result, self._vlm.take(task.id))
+            return result
         finally:
             closing = getattr(world, "close", None)
             if closing is not None:

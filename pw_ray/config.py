@@ -232,6 +232,8 @@ class ProviderConfig(_Section):
     """Larger frontiers are ranked in chunks, then the chunk winners in a final call."""
     anthropic_version: str = "2023-06-01"
     """``anthropic-version`` header."""
+    workers: int = Field(2, ge=1)
+    """VLM worker actors (I/O bound; no CPU reserved) the agents send their calls through."""
     prices: dict[str, Price] = Field(default_factory=dict)
     """Price table per model name, for cost estimates."""
 

@@ -28,7 +28,7 @@ def test_keyword_overrides_and_yaml_paths() -> None:
         ParallelWorld(colour="red")
     with pytest.raises(ConfigError, match="method"):
         ParallelWorld(method="magic")
-    with pytest.raises(ConfigError, match="unknown agents backend 'gpt'.*offline"):
+    with pytest.raises(ConfigError, match="unknown agents backend or provider preset 'gpt'.*offline, vlm, anthropic"):
         ParallelWorld(agents="gpt")
 
 

@@ -66,3 +66,17 @@ def test_search_presets_load() -> None:
     assert loaded["paper"].search == RunConfig().search
     assert [loaded[f"fixed_k{k}"].search.schedule.fixed_k for k in (2, 3, 4)] == [2, 3, 4]
     assert loaded["active"].method == "active" and loaded["passive"].method == "passive"
+
+
+def test_provider_presets_load() -> None:
+    from pw_ray.vlm.presets import load_preset
+
+    root = Path(__file__).resolve().parents[1] / "configs" / "providers"
+    names = sorted(p.stem for p in root.glob("*.yaml"))
+    assert names == ["anthropic", "gemini", "openai", "vllm"]
+    presets = {n: load_preset(n) for n in names}
+    assert (presets["openai"].verifier_model, presets["openai"].answer_model) == ("gpt-5.5", "gpt-5.4")
+    assert presets["anthropic"].api == "anthropic" and presets["vllm"].api_key_env == ""
+    assert presets["gemini"].base_url.endswith("/openai")
+    with pytest.raises(ConfigError, match="unknown agents backend or provider preset 'nope'"):
+        load_preset("nope")

@@ -46,6 +46,17 @@ class Stats:
     policy_calls: int = 0
     speculative_cancelled: int = 0
     wall_s: float = 0.0
+    model_calls: int = 0
+    """HTTP calls to the model API (VLM agents; repairs and chunks included)."""
+    input_tokens: int = 0
+    output_tokens: int = 0
+    images_sent: int = 0
+    model_retries: int = 0
+    rate_limited: int = 0
+    """429 responses seen."""
+    invalid_replies: int = 0
+    cost: float = 0.0
+    """Estimated dollars, from the provider's price table."""
 
     @property
     def agent_calls(self) -> int:

@@ -10,6 +10,7 @@ import json
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
@@ -35,10 +36,14 @@ class LoopbackServer:
     """``with LoopbackServer() as server: server.url``; script with ``server.script(...)``."""
 
     def __init__(
-        self, latency: float = 0.0, reply_text: str = '{"answer": "pencil", "confidence": 0.9, "reasoning": "ok"}'
+        self,
+        latency: float = 0.0,
+        reply_text: str = '{"answer": "pencil", "confidence": 0.9, "reasoning": "ok"}',
+        responder: Callable[[Any], str] | None = None,
     ) -> None:
         self.latency = latency
         self.reply_text = reply_text
+        self.responder = responder
         self.queue: deque[Scripted] = deque()
         self.arrivals: list[Arrival] = []
         self.lock = threading.Lock()
@@ -61,7 +66,7 @@ class LoopbackServer:
                     server.arrivals.append(Arrival(time.time(), self.path, dict(self.headers), body))
                     scripted = server.queue.popleft() if server.queue else Scripted()
                 time.sleep(scripted.delay or server.latency)
-                payload = scripted.body if scripted.body is not None else server.default_reply(self.path)
+                payload = scripted.body if scripted.body is not None else server.default_reply(self.path, body)
                 data = (
                     payload
                     if isinstance(payload, bytes)
@@ -82,15 +87,16 @@ class LoopbackServer:
         self.httpd.daemon_threads = True
         self.thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
 
-    def default_reply(self, path: str) -> dict[str, Any]:
+    def default_reply(self, path: str, body: Any = None) -> dict[str, Any]:
+        text = self.responder(body) if self.responder is not None else self.reply_text
         if path.endswith("/messages"):
             return {
                 "type": "message",
-                "content": [{"type": "text", "text": self.reply_text}],
+                "content": [{"type": "text", "text": text}],
                 "usage": {"input_tokens": 120, "output_tokens": 30},
             }
         return {
-            "choices": [{"message": {"role": "assistant", "content": self.reply_text}}],
+            "choices": [{"message": {"role": "assistant", "content": text}}],
             "usage": {"prompt_tokens": 120, "completion_tokens": 30},
         }
 

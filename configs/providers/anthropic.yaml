@@ -1,0 +1,14 @@
+# Anthropic Messages API. Key from $ANTHROPIC_API_KEY. The JSON shape is asked for in the system
+# prompt and read back with the JSON extraction fallback.
+provider:
+  name: anthropic
+  api: anthropic
+  base_url: https://api.anthropic.com/v1
+  api_key_env: ANTHROPIC_API_KEY
+  verifier_model: claude-sonnet-4-5
+  answer_model: claude-sonnet-4-5
+  structured_output: false
+  requests_per_minute: 50
+  tokens_per_minute: 400000
+  max_concurrency: 16
+  prices: {}

@@ -1,0 +1,281 @@
+"""The agents over vision-language models: prompts, response schemas and total parsing.
+
+Parsing never crashes a run: the verifier's ranking is made total (unknown ids dropped,
+repeats removed, missing ids appended in candidate order); an out-of-range confidence is
+clamped and flagged; a malformed reply is retried once with a repair instruction and then
+counted as an invalid answer (an abstention) or the candidates' own order.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+from collections.abc import Awaitable, Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View
+from pw_ray.config import ProviderConfig
+from pw_ray.errors import VLMResponseError
+from pw_ray.vlm.messages import Image, Prompt, Reply, extract_json
+from pw_ray.world.imaging import encode_jpeg, encode_png
+from pw_ray.world.render import Observation
+
+Complete = Callable[[Prompt, str], Awaitable[Reply]]
+
+RANKING_SCHEMA = {
+    "type": "object",
+    "properties": {"ranking": {"type": "array", "items": {"type": "string"}}, "reasoning": {"type": "string"}},
+    "required": ["ranking", "reasoning"],
+    "additionalProperties": False,
+}
+ANSWER_SCHEMA = {
+    "type": "object",
+    "properties": {"answer": {"type": "string"}, "confidence": {"type": "number"}, "reasoning": {"type": "string"}},
+    "required": ["answer", "confidence", "reasoning"],
+    "additionalProperties": False,
+}
+ACTIVE_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "action": {"type": "string"},
+        "reasoning": {"type": "string"},
+        "answer": {"type": "string"},
+        "confidence": {"type": "number"},
+    },
+    "required": ["action", "reasoning", "answer", "confidence"],
+    "additionalProperties": False,
+}
+
+VERIFIER_SYSTEM = (
+    "You are the verifier in a search over simulated worlds. Each candidate is a branch reached by "
+    "acting in an exact copy of the scene. Rank the candidates by how much new, decisive evidence "
+    "their images give for answering the question, most informative first."
+)
+ANSWER_SYSTEM = (
+    "You answer questions about a 3-D scene from the images of one exploration route (one image after "
+    "each action). Answer with one of the options when options are given. Give a calibrated confidence "
+    "between 0 and 1; say 'unknown' with low confidence when the images do not show the answer."
+)
+ACTIVE_SYSTEM = (
+    "You explore a 3-D scene to answer a question. Each turn choose one next action from the list "
+    "(or 'stop'), and give your current answer and a calibrated confidence between 0 and 1."
+)
+REPAIR = "Your previous reply could not be read. Reply again with only one JSON object matching the schema: "
+
+
+@dataclass
+class Ledger:
+    """Per-question totals of the model calls."""
+
+    calls: int = 0
+    input_tokens: int = 0
+    output_tokens: int = 0
+    images: int = 0
+    retries: int = 0
+    rate_limited: int = 0
+    cost: float = 0.0
+    invalid_replies: int = 0
+    latencies: list[float] = field(default_factory=list)
+
+    def add(self, reply: Reply) -> None:
+        self.input_tokens += reply.usage.input_tokens
+        self.output_tokens += reply.usage.output_tokens
+        self.images += reply.images
+        self.retries += reply.retries
+        self.rate_limited += reply.rate_limited
+        self.cost += reply.cost
+        self.latencies.append(reply.latency_s)
+
+
+class VLMBackend:
+    """Encodes images, sends prompts, keeps per-question ledgers."""
+
+    def __init__(self, config: ProviderConfig, complete: Complete) -> None:
+        self.config = config
+        self.complete = complete
+        self.ledgers: dict[str, Ledger] = {}
+
+    def image(self, label: str, obs: Observation) -> Image:
+        if self.config.image_format == "jpeg":
+            return Image(label, encode_jpeg(obs.rgb), "image/jpeg")
+        return Image(label, encode_png(obs.rgb), "image/png")
+
+    async def ask(self, qid: str, prompt: Prompt, model: str, schema_hint: str) -> dict[str, Any] | None:
+        """The reply's JSON object, after at most one repair; ``None`` when it stays unreadable."""
+        ledger = self.ledgers.setdefault(qid, Ledger())
+        current = prompt
+        for attempt in range(2):
+            # counted when sent: a call cancelled by the search (speculation) still reached the API
+            ledger.calls += 1
+            try:
+                reply = await self.complete(current, model)
+            except asyncio.CancelledError:
+                ledger.input_tokens += current.estimated_tokens(0)
+                raise
+            ledger.add(reply)
+            try:
+                return extract_json(reply.text)
+            except VLMResponseError:
+                if attempt == 0:
+                    current = Prompt(
+                        prompt.system, (*prompt.parts, REPAIR + schema_hint), prompt.schema, prompt.schema_name
+                    )
+        ledger.invalid_replies += 1
+        return None
+
+    def take(self, qid: str) -> Ledger:
+        return self.ledgers.pop(qid, Ledger())
+
+
+def _question_text(q: Question) -> str:
+    lines = [f"Question: {q.text}"]
+    if q.option_texts:
+        lines.append("Options: " + "; ".join(q.option_texts))
+    if q.targets:
+        lines.append("Task-relevant objects: " + ", ".join(q.targets))
+    return "\n".join(lines)
+
+
+def _confidence(value: Any) -> tuple[float, bool]:
+    """Confidence clamped into [0, 1]; the flag says it had to be."""
+    try:
+        c = float(value)
+    except (TypeError, ValueError):
+        return 0.0, True
+    if math.isnan(c):
+        return 0.0, True
+    clamped = min(1.0, max(0.0, c))
+    return clamped, clamped != c
+
+
+def total_ranking(raw: Any, ids: Sequence[str]) -> list[str]:
+    """A complete order of ``ids`` from whatever the model returned."""
+    known = list(ids)
+    seen: set[str] = set()
+    out: list[str] = []
+    for item in raw if isinstance(raw, list) else []:
+        cid = str(item).strip()
+        if cid in known and cid not in seen:
+            seen.add(cid)
+            out.append(cid)
+    return out + [cid for cid in known if cid not in seen]
+
+
+class VLMVerifier:
+    def __init__(self, backend: VLMBackend) -> None:
+        self.backend = backend
+
+    def _prompt(self, q: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> Prompt:
+        b = self.backend
+        parts: list[str | Image] = [_question_text(q)]
+        parts += [b.image(f"reference {i + 1}", obs) for i, obs in enumerate(q.reference_images)]
+        for i, view in enumerate(history):
+            parts.append(f"History step {i}: after actions {list(view.actions) or ['(start)']}")
+            parts.append(b.image(f"history {i}", view.observation))
+        for c in candidates:
+            parts.append(f"Candidate {c.id}: actions {list(c.view.actions)}")
+            for j, frame in enumerate(c.view.frames[:-1]):
+                parts.append(b.image(f"candidate {c.id} frame {j + 1}", frame))
+            parts.append(b.image(f"candidate {c.id}", c.view.observation))
+        parts.append('Return {"ranking": [candidate ids, most informative first], "reasoning": "..."}.')
+        return Prompt(VERIFIER_SYSTEM, tuple(parts), RANKING_SCHEMA, "ranking")
+
+    async def _rank_once(self, q: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
+        ids = [c.id for c in candidates]
+        reply = await self.backend.ask(
+            q.id, self._prompt(q, history, candidates), self.backend.config.verifier_model, json.dumps(RANKING_SCHEMA)
+        )
+        return total_ranking((reply or {}).get("ranking"), ids)
+
+    async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
+        limit = self.backend.config.max_images_per_request
+        per = [1 + max(0, len(c.view.frames) - 1) for c in candidates]
+        fixed = len(history) + len(question.reference_images)
+        if fixed + sum(per) <= limit or len(candidates) <= 2:
+            return await self._rank_once(question, history, candidates)
+        # too many images for one request: rank chunks concurrently, then the chunk winners
+        budget = max(2, limit - fixed)
+        chunks: list[list[Candidate]] = [[]]
+        used = 0
+        for c, n in zip(candidates, per, strict=True):
+            if chunks[-1] and used + n > budget:
+                chunks.append([])
+                used = 0
+            chunks[-1].append(c)
+            used += n
+        orders = await asyncio.gather(*(self._rank_once(question, history, chunk) for chunk in chunks))
+        winners_per_chunk = max(1, budget // (2 * len(chunks)))
+        by_id = {c.id: c for c in candidates}
+        winners = [cid for order in orders for cid in order[:winners_per_chunk]]
+        final = await self.rank(question, history, [by_id[w] for w in winners])
+        rest = [
+            cid
+            for depth in range(max(map(len, orders)))
+            for order in orders
+            for cid in order[depth : depth + 1]
+            if cid not in winners
+        ]
+        return total_ranking(final + rest, [c.id for c in candidates])
+
+
+class VLMAnswerer:
+    def __init__(self, backend: VLMBackend) -> None:
+        self.backend = backend
+
+    async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
+        b = self.backend
+        parts: list[str | Image] = [_question_text(question)]
+        parts += [b.image(f"reference {i + 1}", obs) for i, obs in enumerate(question.reference_images)]
+        for i, view in enumerate(route):
+            parts.append(f"Step {i}: after actions {list(view.actions) or ['(start)']}")
+            parts.append(b.image(f"step {i}", view.observation))
+        ask = 'Return {"answer": "...", "confidence": 0.0-1.0, "reasoning": "..."}.'
+        if force:
+            ask += " You must choose one of the options now, even if unsure."
+        parts.append(ask)
+        reply = await b.ask(
+            question.id,
+            Prompt(ANSWER_SYSTEM, tuple(parts), ANSWER_SCHEMA, "answer"),
+            b.config.answer_model,
+            json.dumps(ANSWER_SCHEMA),
+        )
+        if reply is None:
+            return AnswerReply("", 0.0, "the model's reply could not be read (counted as an abstention)")
+        confidence, clamped = _confidence(reply.get("confidence"))
+        reasoning = str(reply.get("reasoning", ""))
+        if clamped:
+            reasoning += f" [confidence {reply.get('confidence')!r} clamped to {confidence}]"
+        return AnswerReply(str(reply.get("answer", "")), confidence, reasoning)
+
+
+class VLMActivePolicy:
+    def __init__(self, backend: VLMBackend) -> None:
+        self.backend = backend
+
+    async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
+        b = self.backend
+        parts: list[str | Image] = [_question_text(question)]
+        for i, view in enumerate(history):
+            parts.append(f"Step {i}: after actions {list(view.actions) or ['(start)']}")
+            parts.append(b.image(f"step {i}", view.observation))
+        parts.append("Executable actions: " + "; ".join(actions) + "; stop")
+        parts.append('Return {"action": "...", "reasoning": "...", "answer": "...", "confidence": 0.0-1.0}.')
+        reply = await b.ask(
+            question.id,
+            Prompt(ACTIVE_SYSTEM, tuple(parts), ACTIVE_SCHEMA, "step"),
+            b.config.answer_model,
+            json.dumps(ACTIVE_SCHEMA),
+        )
+        if reply is None:
+            return ActiveReply("stop", "the model's reply could not be read", "", 0.0)
+        confidence, clamped = _confidence(reply.get("confidence"))
+        reasoning = str(reply.get("reasoning", "")) + (" [confidence clamped]" if clamped else "")
+        action = " ".join(str(reply.get("action", "stop")).split())
+        return ActiveReply(action, reasoning, str(reply.get("answer", "")), confidence)
+
+
+def vlm_agents(config: ProviderConfig, complete: Complete) -> tuple[Agents, VLMBackend]:
+    backend = VLMBackend(config, complete)
+    return Agents(VLMVerifier(backend), VLMAnswerer(backend), VLMActivePolicy(backend)), backend

@@ -1,0 +1,138 @@
+"""VLM agents: total parsing, one repair then abstention, chunked ranking, an end-to-end run."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import time
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from pw_ray import ParallelWorld, load_tasks
+from pw_ray.agents.base import Candidate, Question, View
+from pw_ray.agents.vlm import VLMBackend, VLMVerifier, total_ranking, vlm_agents
+from pw_ray.config import Price, ProviderConfig
+from pw_ray.vlm.messages import Prompt, Reply, Usage
+from pw_ray.world.camera import CameraPose
+from pw_ray.world.render import Observation
+
+from .server import LoopbackServer
+
+KEY = "sk-agents-SECRET-77"
+OBS = Observation(rgb=np.zeros((8, 8, 3), np.uint8), camera=CameraPose((0.0, 0.0, 1.0)), labels=("",))
+QUESTION = Question("q1", "Which?", ["pencil", "straw"], "choice", "Perceptual Grounding", "Partial Occlusion")
+
+
+class Scripted:
+    """A completer that replies from a list of texts and records the prompts."""
+
+    def __init__(self, *texts: str) -> None:
+        self.texts = list(texts)
+        self.prompts: list[Prompt] = []
+
+    async def __call__(self, prompt: Prompt, model: str) -> Reply:
+        self.prompts.append(prompt)
+        text = self.texts.pop(0) if len(self.texts) > 1 else self.texts[0]
+        return Reply(text, Usage(10, 5), model, images=prompt.images)
+
+
+def cfg(**kw: Any) -> ProviderConfig:
+    return ProviderConfig.model_validate({"api_key_env": "", **kw})
+
+
+@given(st.lists(st.one_of(st.sampled_from(["0", "1", "2", "3", "x", " 2 "]), st.integers(-1, 5)), max_size=12))
+def test_rankings_are_made_total(raw: list[Any]) -> None:
+    ids = ["0", "1", "2", "3"]
+    out = total_ranking(raw, ids)
+    assert sorted(out) == ids
+    assert total_ranking("not a list", ids) == ids
+
+
+def test_confidence_is_clamped_and_flagged() -> None:
+    agents, backend = vlm_agents(cfg(), Scripted('{"answer": "pencil", "confidence": 1.7, "reasoning": "sure"}'))
+    reply = asyncio.run(agents.answerer.answer(QUESTION, [View((), OBS)]))
+    assert reply.confidence == 1.0 and "clamped" in reply.reasoning
+    assert backend.take("q1").calls == 1
+
+
+def test_a_malformed_reply_is_repaired_once_then_counts_as_an_abstention() -> None:
+    repaired = Scripted("sorry, I cannot", '```json\n{"answer": "straw", "confidence": 0.6, "reasoning": "r"}\n```')
+    agents, backend = vlm_agents(cfg(), repaired)
+    assert asyncio.run(agents.answerer.answer(QUESTION, [View((), OBS)])).answer == "straw"
+    assert "could not be read" in repaired.prompts[1].parts[-1]  # the repair instruction
+    hopeless = Scripted("no json here")
+    agents, backend = vlm_agents(cfg(), hopeless)
+    reply = asyncio.run(agents.answerer.answer(QUESTION, [View((), OBS)]))
+    assert (reply.answer, reply.confidence) == ("", 0.0) and len(hopeless.prompts) == 2
+    assert backend.take("q1").invalid_replies == 1
+    order = asyncio.run(agents.verifier.rank(QUESTION, [], [Candidate(str(i), View(("a",), OBS)) for i in range(3)]))
+    assert order == ["0", "1", "2"]  # unreadable ranking: the candidates' own order
+
+
+def test_large_frontiers_are_ranked_in_chunks_then_merged() -> None:
+    def reverse(prompt: Prompt) -> str:
+        ids = [p.split()[1].rstrip(":") for p in prompt.parts if isinstance(p, str) and p.startswith("Candidate ")]
+        return json.dumps({"ranking": ids[::-1], "reasoning": "later is better"})
+
+    prompts: list[Prompt] = []
+
+    async def complete(prompt: Prompt, model: str) -> Reply:
+        prompts.append(prompt)
+        return Reply(reverse(prompt), Usage(), model, images=prompt.images)
+
+    backend = VLMBackend(cfg(max_images_per_request=5), complete)
+    candidates = [Candidate(str(i), View(("a",), OBS)) for i in range(12)]
+    order = asyncio.run(VLMVerifier(backend).rank(QUESTION, [View((), OBS)], candidates))
+    assert sorted(order, key=int) == [str(i) for i in range(12)]
+    assert all(p.images <= 5 for p in prompts)
+    assert len(prompts) > 3  # chunks, then the winners
+    assert order[0] == "11"  # the best of the last chunk wins the final call
+
+
+@pytest.mark.ray
+def test_parallelworld_over_a_vlm_end_to_end(
+    ray_cluster: object, monkeypatch: pytest.MonkeyPatch, tmp_path: Any, caplog: pytest.LogCaptureFixture
+) -> None:
+    caplog.set_level(logging.DEBUG)
+    monkeypatch.setenv("PW_AGENTS_KEY", KEY)
+
+    def responder(body: Any) -> str:
+        schema = body.get("response_format", {}).get("json_schema", {}).get("name")
+        if schema == "ranking":
+            return json.dumps({"ranking": ["9", "0", "0", "nope"], "reasoning": "r"})  # unknown and repeated ids
+        return json.dumps({"answer": "the cylinder", "confidence": 0.95, "reasoning": "seen"})
+
+    with LoopbackServer(responder=responder) as server:
+        provider = ProviderConfig(
+            name="loop-e2e",
+            base_url=server.url,
+            api_key_env="PW_AGENTS_KEY",
+            verifier_model="v",
+            answer_model="a",
+            prices={"v": Price(input=1.0, output=2.0), "a": Price(input=1.0, output=2.0)},
+        )
+        task = load_tasks("builtin:mini").by_id("occlusion-000")
+        with ParallelWorld(agents="vlm", provider=provider, pool={"backend": "local"}) as pw:
+            result = pw.solve(task)
+            # a speculative call cancelled by the search still goes out from its worker: let it land
+            for _ in range(100):
+                if len(server.arrivals) >= result.stats.model_calls:
+                    break
+                time.sleep(0.02)
+            calls = len(server.arrivals)
+            active = pw.solve(task, method="active")
+        assert result.stats.steps == 1 and result.parsed == "cylinder"
+        # every call is accounted for, the speculative ranking of step 2 included
+        assert result.stats.model_calls == calls >= 2 and result.stats.input_tokens >= 120 * (calls - 1)
+        assert result.stats.cost > 0
+        assert active.stats.model_calls >= 1
+        assert {a.path for a in server.arrivals} == {"/v1/chat/completions"}
+        assert all(a.headers["authorization"] == f"Bearer {KEY}" for a in server.arrivals)
+        out = tmp_path / "result.json"
+        out.write_text(json.dumps([result.to_dict(), active.to_dict()]))
+        assert KEY not in out.read_text() and KEY not in caplog.text and KEY not in repr(pw.config)
