@@ -8,8 +8,12 @@ from collections.abc import Iterator
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+#: A planted API key: set before Ray starts so that worker processes inherit it, as on a real
+#: cluster; tests search outputs and logs for it.
+TEST_API_KEY = "sk-test-PLANTED-9f3c1e"
+os.environ["PW_TEST_API_KEY"] = TEST_API_KEY
 
-from pw_ray.config import RenderConfig, WorldConfig
+from pw_ray.config import RenderConfig, WorldConfig  # noqa: E402  (after the environment is set)
 
 SMALL = WorldConfig(render=RenderConfig(width=96, height=72))
 

@@ -92,7 +92,8 @@ class VLMClient:
         key = os.environ.get(self.config.api_key_env, "") if self.config.api_key_env else ""
         if self.config.api_key_env and not key:
             raise VLMRequestError(
-                f"provider {self.config.name!r}: environment variable {self.config.api_key_env} is not set"
+                f"provider {self.config.name!r}: environment variable {self.config.api_key_env} is not set "
+                "(on a cluster it must be set where Ray starts: workers read it from their own environment)"
             )
         if self.config.api == "anthropic":
             headers["anthropic-version"] = self.config.anthropic_version

@@ -6,7 +6,6 @@ stays under one rate limit however many workers and nodes there are.
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 from pw_ray.config import ProviderConfig
@@ -42,14 +41,11 @@ class VLMWorker:
 def start_workers(config: ProviderConfig, models: list[str], count: int) -> list[Any]:
     """``count`` worker actors (no CPU reserved: they wait on the network).
 
-    The API key variable named by the config is handed to the workers' environment (Ray's
-    runtime_env), never passed as an argument, so it stays out of task arguments and reprs.
+    Workers read the API key from their own environment, which Ray workers inherit from the node
+    (``ray start``, or the process that ran ``ray.init``). The key is never sent as an argument or
+    through a runtime_env, which Ray would write to its logs.
     """
     import ray
 
-    env = {config.api_key_env: os.environ[config.api_key_env]} if os.environ.get(config.api_key_env) else {}
-    options: dict[str, Any] = {"num_cpus": 0, "max_concurrency": 256}
-    if env:
-        options["runtime_env"] = {"env_vars": env}
-    remote = ray.remote(VLMWorker).options(**options)
+    remote = ray.remote(VLMWorker).options(num_cpus=0, max_concurrency=256)
     return [remote.remote(config, models) for _ in range(count)]

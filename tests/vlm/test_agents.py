@@ -6,6 +6,7 @@ import asyncio
 import json
 import logging
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,9 +22,9 @@ from pw_ray.vlm.messages import Prompt, Reply, Usage
 from pw_ray.world.camera import CameraPose
 from pw_ray.world.render import Observation
 
+from ..conftest import TEST_API_KEY as KEY
 from .server import LoopbackServer
 
-KEY = "sk-agents-SECRET-77"
 OBS = Observation(rgb=np.zeros((8, 8, 3), np.uint8), camera=CameraPose((0.0, 0.0, 1.0)), labels=("",))
 QUESTION = Question("q1", "Which?", ["pencil", "straw"], "choice", "Perceptual Grounding", "Partial Occlusion")
 
@@ -99,7 +100,6 @@ def test_parallelworld_over_a_vlm_end_to_end(
     ray_cluster: object, monkeypatch: pytest.MonkeyPatch, tmp_path: Any, caplog: pytest.LogCaptureFixture
 ) -> None:
     caplog.set_level(logging.DEBUG)
-    monkeypatch.setenv("PW_AGENTS_KEY", KEY)
 
     def responder(body: Any) -> str:
         schema = body.get("response_format", {}).get("json_schema", {}).get("name")
@@ -111,7 +111,7 @@ def test_parallelworld_over_a_vlm_end_to_end(
         provider = ProviderConfig(
             name="loop-e2e",
             base_url=server.url,
-            api_key_env="PW_AGENTS_KEY",
+            api_key_env="PW_TEST_API_KEY",
             verifier_model="v",
             answer_model="a",
             prices={"v": Price(input=1.0, output=2.0), "a": Price(input=1.0, output=2.0)},
@@ -136,3 +136,13 @@ def test_parallelworld_over_a_vlm_end_to_end(
         out = tmp_path / "result.json"
         out.write_text(json.dumps([result.to_dict(), active.to_dict()]))
         assert KEY not in out.read_text() and KEY not in caplog.text and KEY not in repr(pw.config)
+    # nor in anything Ray wrote for this session (worker, raylet and runtime_env logs)
+    import ray
+
+    session = Path(ray._private.worker._global_node.get_session_dir_path())
+    leaked = [
+        p
+        for p in session.rglob("*")
+        if p.is_file() and p.stat().st_size < 50_000_000 and KEY.encode() in p.read_bytes()
+    ]
+    assert leaked == []
