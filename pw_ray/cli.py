@@ -112,6 +112,38 @@ def cmd_tasks_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Run (or resume) a benchmark: suites x methods into a results folder, then the report."""
+    from pw_ray.bench import run_bench, write_report
+
+    config = _load_config(args.config)
+    out = Path(args.out)
+    progress = False if args.quiet else None
+    outcome = run_bench(config, out, source=args.config or "", progress=progress)
+    for problem in outcome.errors:
+        print(f"skipped a bad task record: {problem}", file=sys.stderr)
+    paths = write_report(out)
+    print(f"{outcome.ran} results run now, {outcome.skipped} already in {out / 'results.jsonl'}.")
+    print(paths["summary_md"].read_text(encoding="utf-8"))
+    print(f"Report: {paths['html'].resolve()}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Write summary.md, summary.json and report/index.html from a results folder."""
+    from pw_ray.bench import write_report
+    from pw_ray.bench.results import RESULTS
+    from pw_ray.errors import PwRayError
+
+    run = Path(args.run)
+    if not (run / RESULTS).is_file():
+        raise PwRayError(f"{run} has no {RESULTS}: run `pw-ray bench --out {run}` first")
+    paths = write_report(run)
+    print(paths["summary_md"].read_text(encoding="utf-8"))
+    print(f"Report: {paths['html'].resolve()}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pw-ray", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -127,6 +159,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     scenes = sub.add_parser("scenes", help=cmd_scenes.__doc__)
     scenes.set_defaults(func=cmd_scenes)
+
+    bench = sub.add_parser("bench", help=cmd_bench.__doc__)
+    bench.add_argument("--config", help="RunConfig YAML with a bench section (e.g. configs/bench/mini.yaml)")
+    bench.add_argument("--out", required=True, help="results folder; rerun the same command to resume")
+    bench.add_argument("--quiet", action="store_true", help="no progress line")
+    bench.set_defaults(func=cmd_bench)
+
+    report = sub.add_parser("report", help=cmd_report.__doc__)
+    report.add_argument("run", help="a results folder written by pw-ray bench")
+    report.set_defaults(func=cmd_report)
 
     tasks = sub.add_parser("tasks", help="list or export task records")
     tasks_sub = tasks.add_subparsers(dest="tasks_command", required=True)

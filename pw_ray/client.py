@@ -16,7 +16,7 @@ from typing import Any
 
 from pw_ray.agents import build_agents
 from pw_ray.agents.vlm import Ledger, VLMBackend, vlm_agents
-from pw_ray.config import RunConfig, ScheduleConfig, format_validation_error
+from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, format_validation_error
 from pw_ray.errors import ConfigError
 from pw_ray.search.baselines import active, passive
 from pw_ray.search.interfaces import TaskWorld
@@ -176,19 +176,23 @@ class ParallelWorld:
 
         return RayWorld(pool, task)
 
-    async def solve_async(self, task: TaskRecord, method: str | None = None) -> SolveResult:
-        """Solve one question (inside a running event loop)."""
+    async def solve_async(
+        self, task: TaskRecord, method: str | None = None, search: SearchConfig | None = None
+    ) -> SolveResult:
+        """Solve one question (inside a running event loop); ``search`` overrides ``config.search``."""
         method = method or self.config.method
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
         world = self._world(task)
         try:
+            search = search or self.config.search
+            images = search.route_images
             if method == "passive":
-                result = await passive(task, world, self.agents)
+                result = await passive(task, world, self.agents, images=images)
             elif method == "active":
-                result = await active(task, world, self.agents, self.config.active)
+                result = await active(task, world, self.agents, self.config.active, images=images)
             else:
-                result = await ParallelWorldSearch(self.config.search, self.agents).solve(task, world)
+                result = await ParallelWorldSearch(search, self.agents).solve(task, world)
             if self._vlm is not None:
                 _account(result, self._vlm.take(task.id))
             return result

@@ -146,6 +146,8 @@ class SearchConfig(_Section):
     """Skip candidates whose world equals a sibling's or an ancestor's on their route."""
     speculate: bool = True
     """Run the answer call for step t while step t+1 expands; results are identical either way."""
+    route_images: bool = False
+    """Return the final route's images as PNG bytes in ``SolveResult.route_images`` (for traces)."""
 
 
 class ActiveConfig(_Section):
@@ -238,6 +240,45 @@ class ProviderConfig(_Section):
     """Price table per model name, for cost estimates."""
 
 
+class VariantConfig(_Section):
+    """One method setting of a benchmark run."""
+
+    name: str
+    """Label in results and tables, e.g. ``ParallelWorld`` or ``K=3``."""
+    method: Literal["parallelworld", "active", "passive"] = "parallelworld"
+    """The method."""
+    fixed_k: int | None = Field(None, ge=1, le=16)
+    """For ParallelWorld: a fixed width K instead of the configured schedule."""
+
+
+def _default_variants() -> tuple[VariantConfig, ...]:
+    return (
+        VariantConfig(name="Passive", method="passive"),
+        VariantConfig(name="Active", method="active"),
+        VariantConfig(name="ParallelWorld", method="parallelworld"),
+        VariantConfig(name="K=2", method="parallelworld", fixed_k=2),
+        VariantConfig(name="K=3", method="parallelworld", fixed_k=3),
+        VariantConfig(name="K=4", method="parallelworld", fixed_k=4),
+    )
+
+
+class BenchConfig(_Section):
+    """A benchmark run: suites x variants, written to a resumable results folder."""
+
+    suites: tuple[str, ...] = ("builtin:mini",)
+    """Task sources (as for ``load_tasks``): ``builtin``, ``builtin:mini``, files or folders."""
+    variants: tuple[VariantConfig, ...] = Field(default_factory=_default_variants)
+    """Methods and width settings to run on every task."""
+    limit: int | None = Field(None, ge=1)
+    """At most this many tasks per suite (for smoke runs)."""
+    skip_bad: bool = False
+    """Leave out bad task records (listed in the log) instead of stopping."""
+    traces: bool = True
+    """Write a trace per (variant, question): tree, route, checkpoints."""
+    images: bool = True
+    """Write the route's images as PNG next to each trace."""
+
+
 class RunConfig(_Section):
     """Root of a pw_ray configuration. Load from YAML with :meth:`from_yaml`."""
 
@@ -258,6 +299,8 @@ class RunConfig(_Section):
     """Active Exploration baseline settings."""
     pool: PoolConfig = PoolConfig()
     """Simulator pool settings."""
+    bench: BenchConfig = BenchConfig()
+    """Benchmark runs (``pw-ray bench``)."""
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> RunConfig:

@@ -10,13 +10,21 @@ from pw_ray.search.interfaces import Agents, TaskWorld
 from pw_ray.search.result import Checkpoint, SolveResult, Stats
 from pw_ray.tasks.answers import parse_answer, score
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.world.imaging import encode_png
 
 
 def _result(
-    task: TaskRecord, method: str, final: Checkpoint, route: list[str], stats: Stats, checkpoints: list[Checkpoint]
+    task: TaskRecord,
+    method: str,
+    final: Checkpoint,
+    route: list[str],
+    stats: Stats,
+    checkpoints: list[Checkpoint],
+    views: list[View] | None = None,
 ) -> SolveResult:
     parsed = parse_answer(task.without_answer(), final.answer)
     return SolveResult(
+        route_images=[encode_png(v.observation.rgb) for v in views or []],
         task_id=task.id,
         method=method,
         answer=final.answer,
@@ -30,7 +38,7 @@ def _result(
     )
 
 
-async def passive(task: TaskRecord, world: TaskWorld, agents: Agents) -> SolveResult:
+async def passive(task: TaskRecord, world: TaskWorld, agents: Agents, *, images: bool = False) -> SolveResult:
     """Answer from the start view alone (one forced answer call)."""
     started = time.perf_counter()
     question = Question.from_task(task.without_answer())
@@ -40,10 +48,12 @@ async def passive(task: TaskRecord, world: TaskWorld, agents: Agents) -> SolveRe
     final = Checkpoint(0, reply.answer, float(reply.confidence), valid, reply.reasoning)
     stats = Stats(steps=0, stop_reason="single view", answer_calls=1, renders=world.renders)
     stats.wall_s = time.perf_counter() - started
-    return _result(task, "passive", final, [], stats, [final])
+    return _result(task, "passive", final, [], stats, [final], [View((), root.observation)] if images else None)
 
 
-async def active(task: TaskRecord, world: TaskWorld, agents: Agents, config: ActiveConfig) -> SolveResult:
+async def active(
+    task: TaskRecord, world: TaskWorld, agents: Agents, config: ActiveConfig, *, images: bool = False
+) -> SolveResult:
     """ESI-Bench-style Active Exploration: one model-chosen action per step.
 
     The policy answers ``{action, reasoning, answer, confidence}`` from its history; the run
@@ -96,4 +106,4 @@ async def active(task: TaskRecord, world: TaskWorld, agents: Agents, config: Act
         checkpoints.append(final)
     stats.renders = world.renders
     stats.wall_s = time.perf_counter() - started
-    return _result(task, "active", final, route, stats, checkpoints)
+    return _result(task, "active", final, route, stats, checkpoints, history if images else None)

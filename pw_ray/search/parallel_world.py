@@ -29,6 +29,7 @@ from pw_ray.search.schedule import width
 from pw_ray.search.tree import Node, route_views
 from pw_ray.tasks.answers import parse_answer, score
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.world.imaging import encode_png
 
 
 @dataclass
@@ -130,6 +131,9 @@ class ParallelWorldSearch:
             steps=traces,
             nodes=[n.to_dict() for n in nodes],
             replay_faults=faults,
+            route_images=[encode_png(n.observation.rgb) for n in top.route() if n.observation is not None]
+            if self.config.route_images
+            else [],
         )
 
     # -- one step ------------------------------------------------------------------------------

@@ -85,9 +85,12 @@ class SolveResult:
     nodes: list[dict[str, Any]] = field(default_factory=list)
     """Every node: id, parent, action, depth, verifier rank, kept / pruned."""
     replay_faults: list[str] = field(default_factory=list)
+    route_images: list[bytes] = field(default_factory=list, repr=False)
+    """PNG of each route observation, root first (when ``search.route_images`` is on)."""
 
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
+        out.pop("route_images")
         out["stats"]["agent_calls"] = self.stats.agent_calls
         out["parsed"] = list(self.parsed) if isinstance(self.parsed, tuple) else self.parsed
         return out
@@ -98,6 +101,8 @@ class SolveResult:
         out["stats"].pop("wall_s")
         out["stats"].pop("speculative_cancelled")
         out["stats"].pop("renders")  # includes speculative work, which depends on timing
+        for key in ("model_calls", "input_tokens", "output_tokens", "images_sent", "cost"):
+            out["stats"].pop(key)  # cancelled speculative model calls count too
         for step in out["steps"]:
             step.pop("seconds")
         return out
