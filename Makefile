@@ -5,7 +5,7 @@ PYTHON ?= python3
 BIN    := $(VENV)/bin
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test lint bench sysdeps clean
+.PHONY: demo render test lint bench sysdeps clean
 
 $(BIN)/.installed: pyproject.toml
 	@./scripts/ensure-system-deps.sh
@@ -15,7 +15,10 @@ $(BIN)/.installed: pyproject.toml
 	@touch $@
 
 demo: $(BIN)/.installed
-	$(BIN)/pw-ray render --scene tabletop --out runs/demo
+	$(BIN)/pw-ray bench --config configs/bench/mini.yaml --out runs/mini
+
+render: $(BIN)/.installed
+	$(BIN)/pw-ray render --scene tabletop --out runs/render
 
 lint: $(BIN)/.installed
 	$(BIN)/ruff check pw_ray tests benchmarks
@@ -27,6 +30,9 @@ test: lint
 
 bench: $(BIN)/.installed
 	$(BIN)/python benchmarks/world_bench.py
+	$(BIN)/python benchmarks/pool_bench.py --two-node
+	$(BIN)/python benchmarks/latency_bench.py
+	$(BIN)/python benchmarks/vlm_bench.py
 
 sysdeps:
 	./scripts/ensure-system-deps.sh
