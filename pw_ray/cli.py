@@ -144,6 +144,14 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_config_reference(args: argparse.Namespace) -> int:
+    """Print the configuration reference (Markdown) generated from the config models."""
+    from pw_ray.config_reference import reference_markdown
+
+    sys.stdout.write(reference_markdown())
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pw-ray", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -169,6 +177,9 @@ def build_parser() -> argparse.ArgumentParser:
     report = sub.add_parser("report", help=cmd_report.__doc__)
     report.add_argument("run", help="a results folder written by pw-ray bench")
     report.set_defaults(func=cmd_report)
+
+    ref = sub.add_parser("config-reference", help=cmd_config_reference.__doc__)
+    ref.set_defaults(func=cmd_config_reference)
 
     tasks = sub.add_parser("tasks", help="list or export task records")
     tasks_sub = tasks.add_subparsers(dest="tasks_command", required=True)

@@ -80,3 +80,14 @@ def test_provider_presets_load() -> None:
     assert presets["gemini"].base_url.endswith("/openai")
     with pytest.raises(ConfigError, match="unknown agents backend or provider preset 'nope'"):
         load_preset("nope")
+
+
+def test_configuration_reference_is_in_step_with_the_models() -> None:
+    from pw_ray.config_reference import reference_markdown
+
+    doc = Path(__file__).resolve().parents[1] / "docs" / "config.md"
+    assert doc.read_text() == reference_markdown(), (
+        "docs/config.md is stale: run `pw-ray config-reference > docs/config.md`"
+    )
+    for section in ("`world.render`", "`search.schedule`", "`pool`", "`provider`", "`bench.variants[]`"):
+        assert f"## {section}" in doc.read_text()

@@ -33,10 +33,29 @@ def test_ray_job_submit_runs_a_benchmark(tmp_path: Path) -> None:
     temp = Path("/tmp") / f"pwjob-{os.getpid()}"  # Ray's socket paths must stay short
     # --block keeps `ray start` in the foreground; terminating it stops every process it started
     head = subprocess.Popen(
-        [str(BIN / "ray"), "start", "--head", "--block", "--num-cpus", "2", "--port", str(gcs),
-         "--dashboard-port", str(dashboard), "--dashboard-host", "127.0.0.1", "--include-dashboard", "true",
-         "--disable-usage-stats", "--temp-dir", str(temp)],
-        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        [
+            str(BIN / "ray"),
+            "start",
+            "--head",
+            "--block",
+            "--num-cpus",
+            "2",
+            "--port",
+            str(gcs),
+            "--dashboard-port",
+            str(dashboard),
+            "--dashboard-host",
+            "127.0.0.1",
+            "--include-dashboard",
+            "true",
+            "--disable-usage-stats",
+            "--temp-dir",
+            str(temp),
+        ],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
     )
     address = f"http://127.0.0.1:{dashboard}"
     out = tmp_path / "job-run"
@@ -53,9 +72,30 @@ def test_ray_job_submit_runs_a_benchmark(tmp_path: Path) -> None:
                     pytest.fail("the Ray head node did not come up")
                 time.sleep(1)
         done = subprocess.run(
-            [str(BIN / "ray"), "job", "submit", "--address", address, "--working-dir", str(ROOT), "--",
-             "python", "-m", "pw_ray", "bench", "--config", "configs/bench/smoke.yaml", "--out", str(out), "--quiet"],
-            env=env, capture_output=True, text=True, timeout=600, cwd=ROOT,
+            [
+                str(BIN / "ray"),
+                "job",
+                "submit",
+                "--address",
+                address,
+                "--working-dir",
+                str(ROOT),
+                "--",
+                "python",
+                "-m",
+                "pw_ray",
+                "bench",
+                "--config",
+                "configs/bench/smoke.yaml",
+                "--out",
+                str(out),
+                "--quiet",
+            ],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=600,
+            cwd=ROOT,
         )
         assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
         assert "succeeded" in done.stdout + done.stderr
