@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import html
 import json
+import shutil
 import statistics
 from collections import defaultdict
 from collections.abc import Sequence
@@ -204,9 +205,15 @@ def write_report(run_dir: Path) -> dict[str, Path]:
     (report / "q").mkdir(parents=True, exist_ok=True)
     links = []
     for folder, trace in iter_traces(run_dir):
-        page = f"q/{safe_name(trace['variant'])}__{safe_name(str(trace['task']['id']))}.html"
-        prefix = "../../traces/" + folder.relative_to(run_dir / "traces").as_posix() + "/"
-        (report / page).write_text(_question_page(trace, prefix), encoding="utf-8")
+        stem = f"{safe_name(trace['variant'])}__{safe_name(str(trace['task']['id']))}"
+        page = f"q/{stem}.html"
+        # copy the route images in, so the report folder stands on its own
+        if trace.get("route_images"):
+            images = report / "q" / f"{stem}_files"
+            images.mkdir(exist_ok=True)
+            for name in trace["route_images"]:
+                shutil.copyfile(folder / name, images / name)
+        (report / page).write_text(_question_page(trace, f"{stem}_files/"), encoding="utf-8")
         ok = trace["result"].get("correct")
         links.append(
             f"<tr><td>{html.escape(trace['variant'])}</td><td><a href='{page}'>{html.escape(str(trace['task']['id']))}</a></td>"

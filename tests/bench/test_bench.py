@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -178,7 +179,7 @@ class _Checker(HTMLParser):
 def test_report_pages_escape_task_text(tmp_path: Path) -> None:
     config = _config(tmp_path)
     cfg = RunConfig.from_yaml(config)
-    cfg = cfg.model_copy(update={"bench": cfg.bench.model_copy(update={"limit": 1})})
+    cfg = cfg.model_copy(update={"bench": cfg.bench.model_copy(update={"limit": 1, "images": True})})
     run_bench(cfg, tmp_path / "run", progress=False)
     trace_path = next((tmp_path / "run" / "traces").glob("ParallelWorld/*/trace.json"))
     trace = json.loads(trace_path.read_text())
@@ -195,3 +196,7 @@ def test_report_pages_escape_task_text(tmp_path: Path) -> None:
     text = pw_page.read_text()
     assert "&lt;script&gt;alert(&#x27;x&#x27;)&lt;/script&gt; &amp; more" in text
     assert "class='node route'" in text and "class='node kept'" in text and "class='node'" in text
+    # the report folder stands on its own: every image it shows is inside it
+    for src in re.findall(r"<img src='([^']+)'", text):
+        assert (pw_page.parent / src).resolve().is_relative_to(paths["html"].parent.resolve())
+        assert (pw_page.parent / src).is_file()
