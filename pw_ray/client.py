@@ -14,6 +14,8 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from pydantic import ValidationError
+
 from pw_ray.agents import build_agents
 from pw_ray.agents.vlm import Ledger, VLMBackend, vlm_agents
 from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, format_validation_error
@@ -76,12 +78,8 @@ def resolve_config(config: RunConfig | str | Path | None = None, **overrides: An
             merged[key] = value.model_dump() if hasattr(value, "model_dump") else value
         try:
             cfg = RunConfig.model_validate(merged)
-        except Exception as exc:
-            from pydantic import ValidationError
-
-            if isinstance(exc, ValidationError):
-                raise ConfigError(format_validation_error(exc, "ParallelWorld(...)")) from exc
-            raise
+        except ValidationError as exc:
+            raise ConfigError(format_validation_error(exc, "ParallelWorld(...)")) from exc
     return cfg
 
 
