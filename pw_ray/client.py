@@ -83,6 +83,50 @@ def resolve_config(config: RunConfig | str | Path | None = None, **overrides: An
     return cfg
 
 
+class _Backend:
+    """One agents backend of a client: its agents and, for model APIs, their worker actors."""
+
+    def __init__(self, name: str, config: RunConfig, ensure_ray: Callable[[], None]) -> None:
+        self.name = name
+        self._ensure_ray = ensure_ray
+        self._workers: list[Any] = []
+        self._next = 0
+        self.vlm: VLMBackend | None = None
+        if name == "offline":
+            self.agents = build_agents("offline")
+        else:
+            self.provider = config.provider if name == "vlm" else load_preset(name)
+            self.agents, self.vlm = vlm_agents(self.provider, self._complete)
+
+    async def _complete(self, prompt: Prompt, model: str) -> Reply:
+        """Send a prompt through the VLM worker actors (started on first use), round robin."""
+        if not self._workers:
+            self._ensure_ray()
+            from pw_ray.vlm.worker import start_workers
+
+            p = self.provider
+            self._workers = start_workers(p, [p.verifier_model, p.answer_model], p.workers)
+        worker = self._workers[self._next % len(self._workers)]
+        self._next += 1
+        try:
+            reply: Reply = await worker.complete.remote(prompt, model)
+        except Exception as exc:
+            from ray.exceptions import RayTaskError
+
+            if isinstance(exc, RayTaskError):
+                raise exc.as_instanceof_cause() from None
+            raise
+        return reply
+
+    def close(self) -> None:
+        if self._workers:
+            import ray
+
+            for worker in self._workers:
+                ray.kill(worker, no_restart=True)
+            self._workers = []
+
+
 class ParallelWorld:
     """Solve questions with ParallelWorld search or a baseline, on a Ray pool of simulators.
 
@@ -94,35 +138,13 @@ class ParallelWorld:
     def __init__(self, config: RunConfig | str | Path | None = None, **overrides: Any) -> None:
         self.config = resolve_config(config, **overrides)
         self._pool: Any = None
-        self._workers: list[Any] = []
-        self._next_worker = 0
-        self._vlm: VLMBackend | None = None
-        if self.config.agents == "offline":
-            self.agents = build_agents("offline")
-        else:
-            provider = self.config.provider if self.config.agents == "vlm" else load_preset(self.config.agents)
-            self.provider = provider
-            self.agents, self._vlm = vlm_agents(provider, self._complete)
+        self._backends: dict[str, _Backend] = {}
+        self.agents = self._backend(self.config.agents).agents
 
-    async def _complete(self, prompt: Prompt, model: str) -> Reply:
-        """Send a prompt through the VLM worker actors (started on first use), round robin."""
-        if not self._workers:
-            self._ensure_ray()
-            from pw_ray.vlm.worker import start_workers
-
-            provider = self.provider
-            self._workers = start_workers(provider, [provider.verifier_model, provider.answer_model], provider.workers)
-        worker = self._workers[self._next_worker % len(self._workers)]
-        self._next_worker += 1
-        try:
-            reply: Reply = await worker.complete.remote(prompt, model)
-        except Exception as exc:
-            from ray.exceptions import RayTaskError
-
-            if isinstance(exc, RayTaskError):
-                raise exc.as_instanceof_cause() from None
-            raise
-        return reply
+    def _backend(self, name: str) -> _Backend:
+        if name not in self._backends:
+            self._backends[name] = _Backend(name, self.config, self._ensure_ray)
+        return self._backends[name]
 
     # -- lifecycle -------------------------------------------------------------------------
 
@@ -151,12 +173,8 @@ class ParallelWorld:
         if self._pool is not None:
             self._pool.shutdown()
             self._pool = None
-        if self._workers:
-            import ray
-
-            for worker in self._workers:
-                ray.kill(worker, no_restart=True)
-            self._workers = []
+        for backend in self._backends.values():
+            backend.close()
 
     def __enter__(self) -> ParallelWorld:
         return self
@@ -175,9 +193,18 @@ class ParallelWorld:
         return RayWorld(pool, task)
 
     async def solve_async(
-        self, task: TaskRecord, method: str | None = None, search: SearchConfig | None = None
+        self,
+        task: TaskRecord,
+        method: str | None = None,
+        search: SearchConfig | None = None,
+        agents: str | None = None,
     ) -> SolveResult:
-        """Solve one question (inside a running event loop); ``search`` overrides ``config.search``."""
+        """Solve one question (inside a running event loop).
+
+        ``search`` overrides ``config.search``; ``agents`` names another agents backend
+        (``offline``, ``vlm`` or a provider preset) for this call.
+        """
+        backend = self._backend(agents or self.config.agents)
         method = method or self.config.method
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
@@ -186,13 +213,13 @@ class ParallelWorld:
             search = search or self.config.search
             images = search.route_images
             if method == "passive":
-                result = await passive(task, world, self.agents, images=images)
+                result = await passive(task, world, backend.agents, images=images)
             elif method == "active":
-                result = await active(task, world, self.agents, self.config.active, images=images)
+                result = await active(task, world, backend.agents, self.config.active, images=images)
             else:
-                result = await ParallelWorldSearch(search, self.agents).solve(task, world)
-            if self._vlm is not None:
-                _account(result, self._vlm.take(task.id))
+                result = await ParallelWorldSearch(search, backend.agents).solve(task, world)
+            if backend.vlm is not None:
+                _account(result, backend.vlm.take(task.id))
             return result
         finally:
             closing = getattr(world, "close", None)

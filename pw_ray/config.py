@@ -249,6 +249,8 @@ class VariantConfig(_Section):
     """The method."""
     fixed_k: int | None = Field(None, ge=1, le=16)
     """For ParallelWorld: a fixed width K instead of the configured schedule."""
+    agents: str | None = None
+    """Agents backend for this variant (``offline``, ``vlm`` or a provider preset); default: the run's ``agents``."""
 
 
 def _default_variants() -> tuple[VariantConfig, ...]:

@@ -41,3 +41,14 @@ def test_solve_in_process() -> None:
     assert {n["id"] for n in result.nodes} >= {0}
     with pytest.raises(ConfigError, match="unknown method"):
         pw.solve(task, method="magic")
+
+
+def test_per_call_agents_backend() -> None:
+    import asyncio
+
+    task = load_tasks("builtin:mini").by_id("contact-001")
+    pw = ParallelWorld(RunConfig(pool={"backend": "local"}))  # type: ignore[arg-type]
+    result = asyncio.run(pw.solve_async(task, "passive", agents="offline"))
+    assert result.method == "passive"
+    with pytest.raises(ConfigError, match="unknown agents backend or provider preset 'nope'"):
+        asyncio.run(pw.solve_async(task, "passive", agents="nope"))

@@ -26,11 +26,12 @@ def variant_search(config: RunConfig, variant: VariantConfig) -> SearchConfig:
     return search
 
 
-def row_of(variant: VariantConfig, task: TaskRecord, result: SolveResult) -> dict[str, Any]:
+def row_of(variant: VariantConfig, task: TaskRecord, result: SolveResult, agents: str = "") -> dict[str, Any]:
     s = result.stats
     return {
         "variant": variant.name,
         "method": variant.method,
+        "agents": agents,
         "width": f"K={variant.fixed_k}"
         if variant.fixed_k
         else ("schedule" if variant.method == "parallelworld" else "-"),
@@ -129,7 +130,7 @@ def run_bench(config: RunConfig, out: Path, *, source: str = "", progress: bool 
     written: list[dict[str, Any]] = []
 
     def record(variant: VariantConfig, task: TaskRecord, result: SolveResult) -> None:
-        row = row_of(variant, task, result)
+        row = row_of(variant, task, result, variant.agents or config.agents)
         if bench.traces:
             _write_trace(out, variant, task, result)
         append_row(results_path, row)  # last: a row means its trace is complete
@@ -142,7 +143,7 @@ def run_bench(config: RunConfig, out: Path, *, source: str = "", progress: bool 
 
         async def one(variant: VariantConfig, task: TaskRecord) -> None:
             async with gate:
-                result = await pw.solve_async(task, variant.method, searches[variant.name])
+                result = await pw.solve_async(task, variant.method, searches[variant.name], variant.agents)
             record(variant, task, result)
 
         await asyncio.gather(*(one(v, t) for v, t in todo))
