@@ -30,6 +30,18 @@ def test_ray_job_submit_runs_a_benchmark(tmp_path: Path) -> None:
     env = {**os.environ, "RAY_AUTH_MODE": "token", "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}"}
     env.pop("RAY_ADDRESS", None)
     gcs, dashboard = _free_port(), _free_port()
+    # every port of our own: another Ray on this machine (the test session's) holds the defaults
+    own_ports = []
+    for flag in (
+        "--dashboard-agent-listen-port",
+        "--dashboard-agent-grpc-port",
+        "--runtime-env-agent-port",
+        "--metrics-export-port",
+        "--ray-client-server-port",
+        "--node-manager-port",
+        "--object-manager-port",
+    ):
+        own_ports += [flag, str(_free_port())]
     temp = Path("/tmp") / f"pwjob-{os.getpid()}"  # Ray's socket paths must stay short
     # --block keeps `ray start` in the foreground; terminating it stops every process it started
     head = subprocess.Popen(
@@ -51,6 +63,7 @@ def test_ray_job_submit_runs_a_benchmark(tmp_path: Path) -> None:
             "--disable-usage-stats",
             "--temp-dir",
             str(temp),
+            *own_ports,
         ],
         env=env,
         stdout=subprocess.DEVNULL,
