@@ -375,7 +375,7 @@ def _moved(parent: Observation, view: View, targets: Sequence[str]) -> float:
     if not action or action.split()[0] in CAMERA_ACTIONS:
         return 0.0
     before = perceive(parent)
-    after = merge(perceive(f) for f in (*view.frames, view.observation))
+    after = perceive(view.observation)  # frames carry no depth: compare the final image
     for t in targets:
         if (t in before) != (t in after):  # picked up, or put down where it can be seen
             return 1.0
