@@ -220,6 +220,15 @@ class VLMVerifier:
         return total_ranking(final + rest, [c.id for c in candidates])
 
 
+def _route_parts(backend: VLMBackend, views: Sequence[View]) -> list[str | Image]:
+    """Each view of a route or history: its action sequence, then its image."""
+    parts: list[str | Image] = []
+    for i, view in enumerate(views):
+        parts.append(f"Step {i}: after actions {list(view.actions) or ['(start)']}")
+        parts.append(backend.image(f"step {i}", view.observation))
+    return parts
+
+
 class VLMAnswerer:
     def __init__(self, backend: VLMBackend) -> None:
         self.backend = backend
@@ -228,9 +237,7 @@ class VLMAnswerer:
         b = self.backend
         parts: list[str | Image] = [_question_text(question)]
         parts += [b.image(f"reference {i + 1}", obs) for i, obs in enumerate(question.reference_images)]
-        for i, view in enumerate(route):
-            parts.append(f"Step {i}: after actions {list(view.actions) or ['(start)']}")
-            parts.append(b.image(f"step {i}", view.observation))
+        parts += _route_parts(b, route)
         ask = 'Return {"answer": "...", "confidence": 0.0-1.0, "reasoning": "..."}.'
         if force:
             ask += " You must choose one of the options now, even if unsure."
@@ -256,10 +263,7 @@ class VLMActivePolicy:
 
     async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
         b = self.backend
-        parts: list[str | Image] = [_question_text(question)]
-        for i, view in enumerate(history):
-            parts.append(f"Step {i}: after actions {list(view.actions) or ['(start)']}")
-            parts.append(b.image(f"step {i}", view.observation))
+        parts: list[str | Image] = [_question_text(question), *_route_parts(b, history)]
         parts.append("Executable actions: " + "; ".join(actions) + "; stop")
         parts.append('Return {"action": "...", "reasoning": "...", "answer": "...", "confidence": 0.0-1.0}.')
         reply = await b.ask(

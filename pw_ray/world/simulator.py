@@ -176,6 +176,22 @@ class Simulator:
 
     def step(self, state: bytes, action: Action | str) -> Transition:
         """Restore ``state``, apply ``action``, settle the physics and render the child."""
+        name, child, frames, steps, at_rest, physical = self._act(state, action, render_frames=True)
+        return self._transition(child, name, physical=physical, frames=frames, steps=steps, at_rest=at_rest)
+
+    def advance(self, state: bytes, action: Action | str) -> tuple[bytes, StepInfo]:
+        """Like :meth:`step` but without rendering: the child state and what happened.
+
+        Cheap enough to find duplicate worlds before paying for their images; :meth:`step` on the
+        same inputs gives the same child bytes.
+        """
+        name, child, _, steps, at_rest, _ = self._act(state, action, render_frames=False)
+        return child.encode(self.scene.fingerprint), self._info(child, name, steps, at_rest)
+
+    def _act(
+        self, state: bytes, action: Action | str, *, render_frames: bool
+    ) -> tuple[str, WorldState, list[Observation], int, bool, bool]:
+        """Restore, check the preconditions, act and settle: (name, child, frames, steps, at rest, physical)."""
         if isinstance(action, str):
             action = Action.parse(action)
         ws = self.restore(state)
@@ -187,35 +203,10 @@ class Simulator:
             assert p is not None  # _why_not checked it
             self._set_camera(p)
             mujoco.mj_forward(self.model, self.data)
-            return self._transition(self._capture(ws.z, p), action.name)
+            return action.name, self._capture(ws.z, p), [], 0, True, False
         z = self._apply_physical(ws, action)
-        frames, steps, at_rest = self._settle(z.held, ws.p)
-        child = self._capture(z, ws.p)
-        return self._transition(child, action.name, physical=True, frames=frames, steps=steps, at_rest=at_rest)
-
-    def advance(self, state: bytes, action: Action | str) -> tuple[bytes, StepInfo]:
-        """Like :meth:`step` but without rendering: the child state and what happened.
-
-        Cheap enough to find duplicate worlds before paying for their images; :meth:`step` on the
-        same inputs gives the same child bytes.
-        """
-        if isinstance(action, str):
-            action = Action.parse(action)
-        ws = self.restore(state)
-        reason = self._why_not(ws, action)
-        if reason is not None:
-            raise ActionNotExecutable(f"{action.name!r} is not executable in scene {self.scene.name!r}: {reason}")
-        if action.is_camera:
-            p = self._camera_target(ws.p, action.kind)
-            assert p is not None
-            self._set_camera(p)
-            mujoco.mj_forward(self.model, self.data)
-            child, steps, at_rest = self._capture(ws.z, p), 0, True
-        else:
-            z = self._apply_physical(ws, action)
-            _, steps, at_rest = self._settle(z.held, ws.p, keep_frames=False)
-            child = self._capture(z, ws.p)
-        return child.encode(self.scene.fingerprint), self._info(child, action.name, steps, at_rest)
+        frames, steps, at_rest = self._settle(z.held, ws.p, keep_frames=render_frames)
+        return action.name, self._capture(z, ws.p), frames, steps, at_rest, True
 
     def world_key(self, state: bytes) -> str:
         """Identity of the world in ``state`` regardless of simulated time: two states with the
