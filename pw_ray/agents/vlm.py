@@ -102,7 +102,7 @@ class VLMBackend:
             return Image(label, encode_jpeg(obs.rgb), "image/jpeg")
         return Image(label, encode_png(obs.rgb), "image/png")
 
-    async def ask(self, qid: str, prompt: Prompt, model: str, schema_hint: str) -> dict[str, Any] | None:
+    async def ask(self, qid: str, prompt: Prompt, model: str) -> dict[str, Any] | None:
         """The reply's JSON object, after at most one repair; ``None`` when it stays unreadable."""
         ledger = self.ledgers.setdefault(qid, Ledger())
         current = prompt
@@ -119,9 +119,8 @@ class VLMBackend:
                 return extract_json(reply.text)
             except VLMResponseError:
                 if attempt == 0:
-                    current = Prompt(
-                        prompt.system, (*prompt.parts, REPAIR + schema_hint), prompt.schema, prompt.schema_name
-                    )
+                    hint = REPAIR + json.dumps(prompt.schema or {})
+                    current = Prompt(prompt.system, (*prompt.parts, hint), prompt.schema, prompt.schema_name)
         ledger.invalid_replies += 1
         return None
 
@@ -184,9 +183,7 @@ class VLMVerifier:
 
     async def _rank_once(self, q: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
         ids = [c.id for c in candidates]
-        reply = await self.backend.ask(
-            q.id, self._prompt(q, history, candidates), self.backend.config.verifier_model, json.dumps(RANKING_SCHEMA)
-        )
+        reply = await self.backend.ask(q.id, self._prompt(q, history, candidates), self.backend.config.verifier_model)
         return total_ranking((reply or {}).get("ranking"), ids)
 
     async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
@@ -246,7 +243,6 @@ class VLMAnswerer:
             question.id,
             Prompt(ANSWER_SYSTEM, tuple(parts), ANSWER_SCHEMA, "answer"),
             b.config.answer_model,
-            json.dumps(ANSWER_SCHEMA),
         )
         if reply is None:
             return AnswerReply("", 0.0, "the model's reply could not be read (counted as an abstention)")
@@ -270,7 +266,6 @@ class VLMActivePolicy:
             question.id,
             Prompt(ACTIVE_SYSTEM, tuple(parts), ACTIVE_SCHEMA, "step"),
             b.config.answer_model,
-            json.dumps(ACTIVE_SCHEMA),
         )
         if reply is None:
             return ActiveReply("stop", "the model's reply could not be read", "", 0.0)
