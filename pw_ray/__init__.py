@@ -24,12 +24,34 @@ def _default_to_egl() -> None:
 
 _default_to_egl()
 
-from pw_ray import errors, tasks
-from pw_ray.client import ParallelWorld
-from pw_ray.config import RunConfig
-from pw_ray.errors import PwRayError
-from pw_ray.tasks import load_tasks
-from pw_ray.world import Action, CameraPose, Observation, Simulator, Transition
+from typing import TYPE_CHECKING
+
+from pw_ray._lazy import lazy_exports
+
+if TYPE_CHECKING:
+    from pw_ray import errors, tasks
+    from pw_ray.client import ParallelWorld
+    from pw_ray.config import RunConfig
+    from pw_ray.errors import PwRayError
+    from pw_ray.tasks import load_tasks
+    from pw_ray.world import Action, CameraPose, Observation, Simulator, Transition
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "Action": "pw_ray.world.actions",
+        "CameraPose": "pw_ray.world.camera",
+        "Observation": "pw_ray.world.observation",
+        "ParallelWorld": "pw_ray.client",
+        "PwRayError": "pw_ray.errors",
+        "RunConfig": "pw_ray.config",
+        "Simulator": "pw_ray.world.simulator",
+        "Transition": "pw_ray.world.simulator",
+        "errors": "pw_ray.errors",
+        "load_tasks": "pw_ray.tasks.loader",
+        "tasks": "pw_ray.tasks",
+    },
+)
 
 __version__ = "0.1.0"
 

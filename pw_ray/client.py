@@ -19,14 +19,15 @@ from typing import Any
 from pw_ray._calls import check_options, check_task, check_tasks, run_sync
 from pw_ray.agents import build_agents
 from pw_ray.agents.vlm import Ledger, VLMBackend, vlm_agents
+from pw_ray.cluster.local import LocalWorld
 from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, validate
 from pw_ray.errors import ConfigError
 from pw_ray.search.baselines import active, passive
 from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
-from pw_ray.search.local import LocalWorld
 from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.search.result import SolveResult
 from pw_ray.search.timing import Clock, TimedWorld, timed_agents
+from pw_ray.tasks.answers import score
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.vlm.messages import Prompt, Reply
 from pw_ray.vlm.presets import preflight, resolve_provider
@@ -287,12 +288,14 @@ class ParallelWorld:
             with ledger as spent:
                 if progress is not None:
                     progress.ledger = spent
+                blind = task.without_answer()  # the search never holds the ground truth
                 if method == "passive":
-                    result = await passive(task, timed, roles, self.config.active, images=images)
+                    result = await passive(blind, timed, roles, self.config.active, images=images)
                 elif method == "active":
-                    result = await active(task, timed, roles, self.config.active, images=images)
+                    result = await active(blind, timed, roles, self.config.active, images=images)
                 else:
-                    result = await ParallelWorldSearch(search, roles).solve(task, timed)
+                    result = await ParallelWorldSearch(search, roles).solve(blind, timed)
+            result.correct = score(task, result.parsed) if task.answer is not None else None
             if spent is not None:
                 _account(result, spent)
             clock.fill(result.stats, limiter_wait_s=spent.limiter_wait_s if spent is not None else 0.0)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from pw_ray.tasks.records import TaskRecord
-from pw_ray.world.render import Observation
+from pw_ray.world.observation import Observation
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from functools import cached_property
 
 import numpy as np
 
-from pw_ray.world.render import Observation
+from pw_ray.world.observation import Observation
 
 #: At most this many points per object and image (evenly subsampled), to keep merging cheap.
 MAX_POINTS = 1500

@@ -22,7 +22,7 @@ from pw_ray.config import ProviderConfig
 from pw_ray.errors import VLMResponseError
 from pw_ray.vlm.messages import Image, Prompt, Reply, extract_json
 from pw_ray.world.imaging import encode_jpeg, encode_png
-from pw_ray.world.render import Observation
+from pw_ray.world.observation import Observation
 
 Complete = Callable[[Prompt, str], Awaitable[Reply]]
 

@@ -1,7 +1,27 @@
-"""Ray adapters: the simulator actor, the pool of them, and a TaskWorld on the pool."""
+"""Adapters of the world to the search: the simulator actor, the pool of them, a TaskWorld on
+the pool, and the in-process TaskWorld (no Ray) for tests, debugging and notebooks."""
 
-from pw_ray.cluster.actor import SimulatorActor
-from pw_ray.cluster.pool import PoolError, SimulatorPool
-from pw_ray.cluster.world import RayWorld, task_key
+from typing import TYPE_CHECKING
 
-__all__ = ["PoolError", "RayWorld", "SimulatorActor", "SimulatorPool", "task_key"]
+from pw_ray._lazy import lazy_exports
+
+if TYPE_CHECKING:
+    from pw_ray.cluster.actor import SimulatorActor
+    from pw_ray.cluster.local import LocalWorld
+    from pw_ray.cluster.pool import PoolError, SimulatorPool
+    from pw_ray.cluster.world import RayWorld, task_key
+
+# Ray loads only with the pool, so the in-process world is usable where Ray is not installed
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "LocalWorld": "pw_ray.cluster.local",
+        "PoolError": "pw_ray.cluster.pool",
+        "RayWorld": "pw_ray.cluster.world",
+        "SimulatorActor": "pw_ray.cluster.actor",
+        "SimulatorPool": "pw_ray.cluster.pool",
+        "task_key": "pw_ray.cluster.world",
+    },
+)
+
+__all__ = ["LocalWorld", "PoolError", "RayWorld", "SimulatorActor", "SimulatorPool", "task_key"]

@@ -14,7 +14,7 @@ from pw_ray.agents.base import Question, View
 from pw_ray.config import ActiveConfig
 from pw_ray.search.interfaces import Agents, TaskWorld
 from pw_ray.search.result import Checkpoint, SolveResult, Stats
-from pw_ray.tasks.answers import parse_answer, score
+from pw_ray.tasks.answers import parse_answer
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.imaging import encode_png
 
@@ -39,7 +39,7 @@ def _result(
         parsed=parsed,
         confidence=final.confidence,
         reasoning=final.reasoning,
-        correct=score(task, parsed) if task.answer is not None else None,
+        correct=None,  # graded by the caller, which holds the ground truth
         route=route,
         stats=stats,
         checkpoints=checkpoints,

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from pw_ray.agents.base import Agents
-from pw_ray.world.render import Observation
+from pw_ray.world.observation import Observation
 
 __all__ = ["Agents", "Expansion", "Pair", "Probe", "TaskWorld"]
 

@@ -29,7 +29,7 @@ from pw_ray.search.interfaces import Agents, Expansion, Pair, TaskWorld
 from pw_ray.search.result import Checkpoint, SolveResult, Stats, StepTrace
 from pw_ray.search.schedule import width
 from pw_ray.search.tree import Node, route_views
-from pw_ray.tasks.answers import parse_answer, score
+from pw_ray.tasks.answers import parse_answer
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.imaging import encode_png, encode_thumbnail
 
@@ -137,7 +137,7 @@ class ParallelWorldSearch:
             parsed=parsed,
             confidence=final.confidence,
             reasoning=final.reasoning,
-            correct=score(task, parsed) if task.answer is not None else None,
+            correct=None,  # graded by the caller, which holds the ground truth
             route=list(top.action_path()),
             stats=stats,
             checkpoints=checkpoints,

@@ -87,7 +87,8 @@ class SolveResult:
     confidence: float
     reasoning: str
     correct: bool | None
-    """``None`` when the task carries no ground truth."""
+    """``None`` when the task carries no ground truth; the search never grades (the client does,
+    after the search, so the driver never holds the answer)."""
     route: list[str]
     """Action names along the final top-1 route."""
     stats: Stats

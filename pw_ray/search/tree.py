@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from pw_ray.agents.base import View
-from pw_ray.world.render import Observation
+from pw_ray.world.observation import Observation
 
 
 @dataclass(eq=False)

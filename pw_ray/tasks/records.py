@@ -12,14 +12,16 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from pw_ray.config import WorldConfig
 from pw_ray.errors import TaskError
-from pw_ray.world.camera import CameraPose
-from pw_ray.world.scene import ObjectSpec, Scene, load_scene
+from pw_ray.world.registry import ObjectSpec
+
+if TYPE_CHECKING:
+    from pw_ray.world.scene import Scene
 
 ANSWER_TYPES = ("choice", "count", "sequence", "yesno")
 BUILTIN_SCENE_PREFIX = "builtin:"
@@ -177,49 +179,10 @@ class TaskRecord(BaseModel):
     # -- the world ----------------------------------------------------------------------------
 
     def load_scene(self, config: WorldConfig) -> Scene:
-        """Compile this task's MuJoCo scene (cached per process)."""
-        spec = self.mujoco
-        where = f"{self.source or '<record>'}: record {self.id}"
-        if spec is None:
-            raise TaskError(
-                f"{where}: scene {self.scene!r} has no MuJoCo counterpart (metadata.mujoco is missing); "
-                "see docs/tasks.md for how to attach an MJCF scene"
-            )
-        start = None
-        if spec.camera is not None:
-            try:
-                start = CameraPose.from_dict(spec.camera)
-            except (KeyError, ValueError, TypeError) as exc:
-                raise TaskError(f"{where}: metadata.mujoco.camera: {exc}") from exc
-        if spec.scene.startswith(BUILTIN_SCENE_PREFIX):
-            from pw_ray.world.builtin import builtin_scene
+        """Compile this task's MuJoCo scene (cached per process); see :mod:`pw_ray.tasks.scenes`."""
+        from pw_ray.tasks.scenes import load_task_scene  # MuJoCo loads only when a world is built
 
-            built = builtin_scene(spec.scene[len(BUILTIN_SCENE_PREFIX) :])
-            mjcf: str | Path = built.mjcf
-            objects: Sequence[ObjectSpec] = spec.objects or built.registry
-            start = start or built.start_camera
-        elif spec.mjcf:
-            mjcf, objects = spec.mjcf, spec.objects
-        elif spec.scene:
-            base = Path(self.source).parent if self.source else Path.cwd()
-            mjcf = (base / spec.scene).resolve()
-            if not mjcf.is_file():
-                raise TaskError(f"{where}: metadata.mujoco.scene: MJCF file {str(mjcf)!r} does not exist")
-            objects = spec.objects
-        else:
-            raise TaskError(f"{where}: metadata.mujoco needs 'scene' (a file or builtin:<id>) or 'mjcf'")
-        names = {o.name for o in objects}
-        unknown = [t for t in spec.targets if t not in names]
-        if unknown:
-            raise TaskError(f"{where}: metadata.mujoco.targets: {unknown} are not in the object registry")
-        return load_scene(
-            mjcf,
-            objects,
-            name=f"task {self.id}",
-            start_camera=start,
-            camera_bounds=spec.camera_bounds,
-            camera=config.camera,
-        )
+        return load_task_scene(self, config)
 
 
 def _maybe_json(value: Any, where: str, rid: Any, field: str) -> Any:

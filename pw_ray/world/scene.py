@@ -13,7 +13,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import re
 import threading
 from collections import OrderedDict
 from collections.abc import Iterable, Mapping
@@ -23,63 +22,20 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
+from pydantic import ValidationError
 
 from pw_ray.config import MAX_RENDER_HEIGHT, MAX_RENDER_WIDTH, CameraConfig
 from pw_ray.errors import MJCFError, SceneError, UnknownObjectError
 from pw_ray.world.camera import CAMERA_IN_RIG_QUAT, CameraPose
+from pw_ray.world.registry import ObjectSpec
 from pw_ray.world.sight import PROBE_GROUP, PROBE_RADIUS, CameraBody, geom_names
 
 RIG_BODY = "pw_camera_rig"
 RIG_CAMERA = "pw_camera"
 RIG_PROBE = "pw_camera_probe"
-OBJECT_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 #: Where held objects wait, far outside any scene and beyond the renderer's far plane.
 PARKING_ORIGIN = np.array([5000.0, 5000.0, 5000.0])
 PARKING_SPACING = 10.0
-
-
-class ObjectSpec(BaseModel):
-    """One entry of a scene's object registry."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, use_attribute_docstrings=True)
-
-    name: str
-    """Registry name used in actions and answers (letters, digits, underscores)."""
-    body: str = ""
-    """MJCF body that is this object (defaults to ``name``)."""
-    category: str = "object"
-    """Object category, e.g. ``pencil``, ``cube``, ``container``."""
-    display_name: str = ""
-    """Human-readable name shown to agents (defaults to ``name`` with spaces)."""
-    movable: bool | None = None
-    """Whether physics and pushes may move it; ``None`` means: it has a free joint."""
-    graspable: bool = False
-    """Whether ``pick_up`` is offered for it (needs a free joint)."""
-    container: bool = False
-    """Whether ``put <obj> inside`` it is offered."""
-    slope: bool = False
-    """Whether it is the scene's inclined plane (``put <obj> on slope``)."""
-
-    @model_validator(mode="before")
-    @classmethod
-    def _fill_defaults(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            data = dict(data)
-            name = data.get("name", "")
-            data.setdefault("body", name)
-            if not data.get("body"):
-                data["body"] = name
-            if not data.get("display_name"):
-                data["display_name"] = str(name).replace("_", " ")
-        return data
-
-    @field_validator("name")
-    @classmethod
-    def _check_name(cls, name: str) -> str:
-        if not OBJECT_NAME.match(name):
-            raise ValueError(f"object name {name!r} must start with a letter and use only letters, digits and '_'")
-        return name
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,8 @@ from pw_ray.config import RunConfig, WorldConfig
 from pw_ray.errors import ActionNotExecutable, ConfigError, PwRayError
 from pw_ray.world.actions import CAMERA_KINDS, PHYSICAL_KINDS, PUSH_DIRECTIONS, Action, Kind, camera_actions
 from pw_ray.world.camera import CameraPose
-from pw_ray.world.render import Observation, SceneRenderer
+from pw_ray.world.observation import Observation
+from pw_ray.world.render import SceneRenderer
 from pw_ray.world.scene import (
     NEAR_PLANE_ASPECT,
     ObjectInfo,

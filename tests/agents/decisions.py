@@ -11,9 +11,9 @@ import sys
 from typing import Any
 
 from pw_ray.agents import build_agents
+from pw_ray.cluster.local import LocalWorld
 from pw_ray.config import ActiveConfig, RenderConfig, SearchConfig, WorldConfig
 from pw_ray.search.baselines import active
-from pw_ray.search.local import LocalWorld
 from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.tasks import load_tasks
 from pw_ray.tasks.records import TaskRecord

@@ -11,7 +11,7 @@ import numpy as np
 from pw_ray.agents.base import ActiveReply, AnswerReply, Candidate, Question, View
 from pw_ray.search.interfaces import Agents, Expansion, Pair, Probe
 from pw_ray.world.camera import CameraPose
-from pw_ray.world.render import Observation
+from pw_ray.world.observation import Observation
 
 CANCELS = {("l", "r"), ("r", "l")}
 

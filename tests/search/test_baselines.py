@@ -7,6 +7,7 @@ import asyncio
 from pw_ray.agents.base import ActiveReply
 from pw_ray.config import ActiveConfig
 from pw_ray.search.baselines import active, passive
+from pw_ray.tasks.answers import score
 
 from .fakes import FakeWorld, ScriptedAnswerer, ScriptedPolicy, ScriptedVerifier, agents
 from .test_parallel_world import TASK
@@ -19,7 +20,7 @@ def move(action: str, answer: str = "unknown", confidence: float = 0.0) -> Activ
 def test_passive_answers_from_the_start_view_only() -> None:
     answerer = ScriptedAnswerer([("pencil", 0.9)])
     result = asyncio.run(passive(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer)))
-    assert answerer.routes == [[()]] and result.correct and result.route == []
+    assert answerer.routes == [[()]] and score(TASK, result.parsed) and result.route == []
     assert answerer.forces == [False] and not result.forced  # valid and confident: nothing forced
 
 
@@ -36,7 +37,7 @@ def test_active_stops_on_confidence_only_after_min_steps() -> None:
     policy = ScriptedPolicy([move("a", "pencil", 0.9), move("b", "pencil", 0.9), move("c", "pencil", 0.9)])
     cfg = ActiveConfig(min_steps=2, threshold=0.8)
     result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), ScriptedAnswerer([]), policy), cfg))
-    assert result.route == ["a", "b"] and result.stats.stop_reason == "confident" and result.correct
+    assert result.route == ["a", "b"] and result.stats.stop_reason == "confident" and score(TASK, result.parsed)
 
 
 def test_active_stop_action_budget_and_forced_final_choice() -> None:
@@ -46,7 +47,7 @@ def test_active_stop_action_budget_and_forced_final_choice() -> None:
     assert result.stats.stop_reason == "stop" and result.route == ["a"]
     assert answerer.routes == [[(), ("a",)]]  # the last answer abstained: one forced choice over the history
     assert answerer.forces == [True] and result.forced
-    assert result.answer == "straw" and result.correct is False
+    assert result.answer == "straw" and score(TASK, result.parsed) is False
     budget = ScriptedPolicy([move("a", "pencil", 0.5)])
     final = ScriptedAnswerer([("pencil", 0.6)])
     capped = asyncio.run(

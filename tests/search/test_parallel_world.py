@@ -12,6 +12,7 @@ from pw_ray.config import ScheduleConfig, SearchConfig, WidthConfig
 from pw_ray.search.parallel_world import ParallelWorldSearch, ordered_ids
 from pw_ray.search.schedule import width
 from pw_ray.tasks import TaskRecord
+from pw_ray.tasks.answers import score
 
 from .fakes import FakeWorld, ScriptedAnswerer, ScriptedVerifier, agents, path_of
 
@@ -81,7 +82,7 @@ def test_stop_rule_is_strict_and_needs_a_valid_answer() -> None:
     result = run(SearchConfig(max_steps=15), FakeWorld(), ScriptedVerifier(), answerer)
     assert result.stats.steps == 4 and result.stats.stop_reason == "confident"
     assert [c.valid for c in result.checkpoints] == [True, False, True, True]
-    assert (result.answer, result.correct) == ("straw", False)
+    assert (result.answer, score(TASK, result.parsed)) == ("straw", False)
 
 
 def test_budget_is_exact_and_ends_with_a_forced_final_choice() -> None:
@@ -91,7 +92,7 @@ def test_budget_is_exact_and_ends_with_a_forced_final_choice() -> None:
     # six checkpoints, then one forced choice over the same top route
     assert answerer.forces == [False] * 6 + [True] and answerer.routes[-1] == answerer.routes[-2]
     assert result.forced and result.to_dict()["forced"] is True
-    assert (result.answer, result.correct, result.stats.answer_calls) == ("straw", False, 7)
+    assert (result.answer, score(TASK, result.parsed), result.stats.answer_calls) == ("straw", False, 7)
     assert result.checkpoints[-1].answer == "straw" and len(result.checkpoints) == 7
 
 
@@ -107,7 +108,7 @@ def test_a_root_without_executable_actions_is_answered_with_a_forced_choice() ->
     result = run(SearchConfig(max_steps=6), FakeWorld(lambda path: []), verifier, answerer)
     assert result.stats.stop_reason == "no executable action" and result.stats.steps == 0
     assert answerer.routes == [[()]] and answerer.forces == [True] and verifier.calls == []
-    assert (result.answer, result.forced, result.correct, result.route) == ("pencil", True, True, [])
+    assert (result.answer, result.forced, score(TASK, result.parsed), result.route) == ("pencil", True, True, [])
 
 
 def test_a_search_with_only_duplicate_worlds_left_is_answered_with_a_forced_choice() -> None:
@@ -171,3 +172,9 @@ def test_alternating_schedule(t: int, early: int, stable: int, early_steps: int)
     k = width(t, "Any", cfg)
     assert k == (1 if t % 2 == 0 else early if t <= early_steps else stable)
     assert width(t, "Any", ScheduleConfig(kind="fixed", fixed_k=3)) == 3
+
+
+def test_the_search_never_grades() -> None:
+    """Grading is the caller's: the driver answers and parses but leaves ``correct`` unset."""
+    result = run(SearchConfig(), FakeWorld(), ScriptedVerifier(), ScriptedAnswerer([("pencil", 0.95)]))
+    assert result.parsed == "pencil" and result.correct is None

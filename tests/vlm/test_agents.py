@@ -20,7 +20,7 @@ from pw_ray.agents.vlm import VLMBackend, VLMVerifier, total_ranking, vlm_agents
 from pw_ray.config import Price, ProviderConfig
 from pw_ray.vlm.messages import Prompt, Reply, Usage
 from pw_ray.world.camera import CameraPose
-from pw_ray.world.render import Observation
+from pw_ray.world.observation import Observation
 
 from ..conftest import TEST_API_KEY as KEY
 from .server import LoopbackServer

@@ -26,7 +26,7 @@ import numpy as np
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.scene import Region
 from pw_ray.agents.perception import camera_rays, focal_pixels
-from pw_ray.world.render import Observation
+from pw_ray.world.observation import Observation
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
 

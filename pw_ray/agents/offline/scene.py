@@ -21,7 +21,7 @@ from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.kinds import classify, needs_interaction
 from pw_ray.agents.perception import COLOUR_WORDS, Percept, focal_pixels, world_points
 from pw_ray.tasks.answers import normalize
-from pw_ray.world.render import Observation
+from pw_ray.world.observation import Observation
 
 
 def singular(word: str) -> str:

@@ -22,7 +22,7 @@ from pw_ray.agents.offline.kinds import classify, needs_interaction
 from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
 from pw_ray.agents.offline.scene import region
 from pw_ray.agents.perception import merge, perceive
-from pw_ray.world.render import Observation
+from pw_ray.world.observation import Observation
 
 
 def route_map(question: Question, route: Sequence[View], cal: Calibration = CALIBRATION) -> OccupancyMap | None:

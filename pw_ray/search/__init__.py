@@ -1,0 +1,33 @@
+"""The search layer: ParallelWorld, the Passive and Active baselines, and what they return.
+
+Written against two small interfaces (:class:`TaskWorld` and the agents' roles) and free of Ray
+and MuJoCo at import time, so it runs with fakes in unit tests and anywhere the agents run.
+"""
+
+from pw_ray.search.baselines import active, passive
+from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
+from pw_ray.search.parallel_world import ParallelWorldSearch
+from pw_ray.search.result import Checkpoint, SolveResult, Stats, StepTrace
+from pw_ray.search.schedule import width
+from pw_ray.search.timing import Clock, TimedWorld, timed_agents
+from pw_ray.search.tree import Node, route_views
+
+__all__ = [
+    "Checkpoint",
+    "Clock",
+    "Expansion",
+    "Node",
+    "Pair",
+    "ParallelWorldSearch",
+    "Probe",
+    "SolveResult",
+    "Stats",
+    "StepTrace",
+    "TaskWorld",
+    "TimedWorld",
+    "active",
+    "passive",
+    "route_views",
+    "timed_agents",
+    "width",
+]
