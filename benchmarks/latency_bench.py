@@ -32,6 +32,7 @@ from pw_ray.config import PoolConfig, SearchConfig, WorldConfig
 from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
 from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.search.result import SolveResult
+from pw_ray.world.actions import Action
 
 
 class FixedLatencyVerifier:
@@ -41,7 +42,10 @@ class FixedLatencyVerifier:
     async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
         await asyncio.sleep(self.delay)
         return [
-            c.id for c in sorted(candidates, key=lambda c: hashlib.sha256("/".join(c.view.actions).encode()).digest())
+            c.id
+            for c in sorted(
+                candidates, key=lambda c: hashlib.sha256("/".join(a.name for a in c.view.actions).encode()).digest()
+            )
         ]
 
 
@@ -56,7 +60,7 @@ class FixedLatencyAnswerer:
 
 
 class NoPolicy:
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
+    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
         raise NotImplementedError("the latency benchmark runs ParallelWorld search only")
 
 

@@ -4,6 +4,9 @@ Agents receive exactly what a vision-language model would: the question, its opt
 images and the images of a route or of candidate branches (with depth and segmentation channels).
 They never receive ground truth or scene-author knowledge: :meth:`Question.from_task` drops the
 answer and the registry's ``targets`` (which name the objects that decide the question).
+
+Actions cross these contracts as :class:`~pw_ray.world.actions.Action` objects; their names are
+text only inside a prompt (:mod:`pw_ray.agents.vlm`) and in traces.
 """
 
 from __future__ import annotations
@@ -12,7 +15,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+from pw_ray.errors import ActionError
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.world.actions import Action
 from pw_ray.world.observation import Observation
 
 
@@ -52,12 +57,12 @@ class View:
     """One step of a route: the actions that led here, the post-action image, and for physical
     actions the intermediate frames (evidence for the verifier only)."""
 
-    actions: tuple[str, ...]
+    actions: tuple[Action, ...]
     observation: Observation
     frames: tuple[Observation, ...] = ()
 
     @property
-    def last_action(self) -> str | None:
+    def last_action(self) -> Action | None:
         return self.actions[-1] if self.actions else None
 
 
@@ -86,12 +91,22 @@ class AnswerReply:
 
 @dataclass(frozen=True)
 class ActiveReply:
-    """The Active policy's reply: the next action (or ``stop``) and its current answer."""
+    """The Active policy's reply: the next action, or that it stops, and its current answer.
 
-    action: str
+    ``action`` is ``None`` when the policy stops (``stop``) and when its reply named no action it
+    was offered (an invalid reply: ``reasoning`` says what it named); the Active loop ends on
+    either, with different stop reasons.
+    """
+
+    action: Action | None
     reasoning: str
     answer: str
     confidence: float
+    stop: bool = False
+
+    def __post_init__(self) -> None:
+        if self.stop and self.action is not None:
+            raise ActionError(f"an Active reply that stops names no action, got stop with {self.action.name!r}")
 
 
 class Verifier(Protocol):
@@ -110,9 +125,10 @@ class Answerer(Protocol):
 
 
 class ActivePolicy(Protocol):
-    """Chooses one action from the current observation and the history (no lookahead)."""
+    """Chooses one of ``actions`` (those executable now), or stops, from the current observation
+    and the history (no lookahead)."""
 
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply: ...
+    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply: ...
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,10 @@ Parsing never crashes a run: the verifier's ranking is made total (unknown ids d
 repeats removed, missing ids appended in candidate order); an out-of-range confidence is
 clamped and flagged; a malformed reply is retried once with a repair instruction and then
 counted as an invalid answer (an abstention) or the candidates' own order.
+
+Actions reach these agents as :class:`~pw_ray.world.actions.Action` objects: they become text
+only in a prompt (their names), and the Active policy's reply is read back with
+:meth:`Action.parse`; a reply naming an action it was not offered is an invalid reply.
 """
 
 from __future__ import annotations
@@ -19,8 +23,9 @@ from typing import Any
 
 from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View
 from pw_ray.config import ProviderConfig
-from pw_ray.errors import VLMResponseError
+from pw_ray.errors import ActionParseError, VLMResponseError
 from pw_ray.vlm.messages import Image, Prompt, Reply, extract_json
+from pw_ray.world.actions import Action
 from pw_ray.world.imaging import encode_jpeg, encode_png
 from pw_ray.world.observation import Observation
 
@@ -64,6 +69,8 @@ ACTIVE_SYSTEM = (
     "You explore a 3-D scene to answer a question. Each turn choose one next action from the list "
     "(or 'stop'), and give your current answer and a calibrated confidence between 0 and 1."
 )
+STOP = "stop"
+"""What the Active policy's reply names to end its exploration (offered after the actions)."""
 REPAIR = "Your previous reply could not be read. Reply again with only one JSON object matching the schema: "
 
 
@@ -246,10 +253,10 @@ def verifier_prompt(
     parts: list[str | Image] = [_question_text(q)]
     parts += [b.image(f"reference {i + 1}", obs) for i, obs in enumerate(q.reference_images)]
     for i, view in enumerate(history):
-        parts.append(f"History step {i}: after actions {list(view.actions) or ['(start)']}")
+        parts.append(f"History step {i}: after actions {_names(view.actions) or ['(start)']}")
         parts.append(b.image(f"history {i}", view.observation))
     for c in candidates:
-        parts.append(f"Candidate {c.id}: actions {list(c.view.actions)}")
+        parts.append(f"Candidate {c.id}: actions {_names(c.view.actions)}")
         for j, frame in enumerate(c.view.frames[:-1]):
             parts.append(b.image(f"candidate {c.id} frame {j + 1}", frame))
         parts.append(b.image(f"candidate {c.id}", c.view.observation))
@@ -269,10 +276,12 @@ def answer_prompt(backend: VLMBackend, question: Question, route: Sequence[View]
     return Prompt(ANSWER_SYSTEM, tuple(parts), ANSWER_SCHEMA, "answer")
 
 
-def active_prompt(backend: VLMBackend, question: Question, history: Sequence[View], actions: Sequence[str]) -> Prompt:
+def active_prompt(
+    backend: VLMBackend, question: Question, history: Sequence[View], actions: Sequence[Action]
+) -> Prompt:
     """The Active policy's prompt: its history and the actions executable now."""
     parts: list[str | Image] = [_question_text(question), *_route_parts(backend, history)]
-    parts.append("Executable actions: " + "; ".join(actions) + "; stop")
+    parts.append("Executable actions: " + "; ".join(_names(actions)) + f"; {STOP}")
     parts.append('Return {"action": "...", "reasoning": "...", "answer": "...", "confidence": 0.0-1.0}.')
     return Prompt(ACTIVE_SYSTEM, tuple(parts), ACTIVE_SCHEMA, "step")
 
@@ -281,9 +290,25 @@ def _route_parts(backend: VLMBackend, views: Sequence[View]) -> list[str | Image
     """Each view of a route or history: its action sequence, then its image."""
     parts: list[str | Image] = []
     for i, view in enumerate(views):
-        parts.append(f"Step {i}: after actions {list(view.actions) or ['(start)']}")
+        parts.append(f"Step {i}: after actions {_names(view.actions) or ['(start)']}")
         parts.append(backend.image(f"step {i}", view.observation))
     return parts
+
+
+def _names(actions: Sequence[Action]) -> list[str]:
+    """The actions' names: the only text form of an action a prompt holds."""
+    return [a.name for a in actions]
+
+
+def offered_action(text: str, actions: Sequence[Action]) -> tuple[Action | None, str]:
+    """The action a reply names, if it is one of ``actions``; else ``None`` and why not."""
+    try:
+        action = Action.parse(text)
+    except ActionParseError:
+        return None, f"invalid reply: {text!r} is not an action name"
+    if action not in actions:
+        return None, f"invalid reply: {action.name!r} is not one of the executable actions"
+    return action, ""
 
 
 class VLMAnswerer:
@@ -306,15 +331,19 @@ class VLMActivePolicy:
     def __init__(self, backend: VLMBackend) -> None:
         self.backend = backend
 
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
+    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
         b = self.backend
         reply = await b.ask(question.id, active_prompt(b, question, history, actions), b.config.answer_model)
         if reply is None:
-            return ActiveReply("stop", "the model's reply could not be read", "", 0.0)
+            return ActiveReply(None, "the model's reply could not be read", "", 0.0, stop=True)
         confidence, clamped = _confidence(reply.get("confidence"))
         reasoning = str(reply.get("reasoning", "")) + (" [confidence clamped]" if clamped else "")
-        action = " ".join(str(reply.get("action", "stop")).split())
-        return ActiveReply(action, reasoning, str(reply.get("answer", "")), confidence)
+        answer = str(reply.get("answer", ""))
+        named = " ".join(str(reply.get("action", STOP)).split())
+        if named == STOP:
+            return ActiveReply(None, reasoning, answer, confidence, stop=True)
+        action, invalid = offered_action(named, actions)
+        return ActiveReply(action, reasoning + (f" [{invalid}]" if invalid else ""), answer, confidence)
 
 
 def vlm_agents(config: ProviderConfig, complete: Complete) -> tuple[Agents, VLMBackend]:

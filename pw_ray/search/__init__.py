@@ -7,7 +7,16 @@ and MuJoCo at import time, so it runs with fakes in unit tests and anywhere the 
 from pw_ray.search.baselines import active, passive
 from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
 from pw_ray.search.parallel_world import ParallelWorldSearch
-from pw_ray.search.result import Checkpoint, SolveResult, Stats, StepTrace
+from pw_ray.search.result import (
+    Checkpoint,
+    Fault,
+    FaultKind,
+    PruneReason,
+    SolveResult,
+    Stats,
+    StepTrace,
+    StopReason,
+)
 from pw_ray.search.schedule import width
 from pw_ray.search.timing import Clock, TimedWorld, timed_agents
 from pw_ray.search.tree import Node, route_views
@@ -16,13 +25,17 @@ __all__ = [
     "Checkpoint",
     "Clock",
     "Expansion",
+    "Fault",
+    "FaultKind",
     "Node",
     "Pair",
     "ParallelWorldSearch",
     "Probe",
+    "PruneReason",
     "SolveResult",
     "Stats",
     "StepTrace",
+    "StopReason",
     "TaskWorld",
     "TimedWorld",
     "active",

@@ -12,10 +12,12 @@ import time
 
 from pw_ray.agents.base import Question, View
 from pw_ray.config import ActiveConfig
+from pw_ray.search._world import executable, pair
 from pw_ray.search.interfaces import Agents, TaskWorld
 from pw_ray.search.result import Checkpoint, SolveResult, Stats
 from pw_ray.tasks.answers import parse_answer
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.world.actions import Action
 from pw_ray.world.imaging import encode_png
 
 
@@ -93,9 +95,9 @@ async def active(
     """ESI-Bench-style Active Exploration: one model-chosen action per step.
 
     The policy answers ``{action, reasoning, answer, confidence}`` from its history; the run
-    stops at confidence >= threshold after ``min_steps`` steps, on ``stop``, on an action that is
-    not executable, or at the budget; unless it stopped on a valid confident answer, it ends
-    with a forced final choice over its history.
+    stops at confidence >= threshold after ``min_steps`` steps, when the policy stops, on an
+    action it was not offered, or at the budget; unless it stopped on a valid confident answer,
+    it ends with a forced final choice over its history.
     """
     started = time.perf_counter()
     blind = task.without_answer()
@@ -105,28 +107,32 @@ async def active(
     history = [View((), root.observation)]
     state = root.state
     checkpoints: list[Checkpoint] = []
-    route: list[str] = []
+    taken: list[Action] = []
     for step in range(config.max_steps + 1):
-        (actions,) = await world.actions([state])
+        (actions,) = await executable(world, [state])
         reply = await agents.policy.act(question, history, actions)
         stats.policy_calls += 1
         valid = parse_answer(blind, reply.answer) is not None
-        checkpoints.append(Checkpoint(step, reply.answer, float(reply.confidence), valid, reply.reasoning))
+        checkpoint = Checkpoint(step, reply.answer, float(reply.confidence), valid, reply.reasoning)
+        checkpoints.append(checkpoint)
         if valid and step >= config.min_steps and reply.confidence >= config.threshold:
             stats.stop_reason = "confident"
             break
-        if reply.action == "stop":
+        if reply.stop:
             stats.stop_reason = "stop"
             break
         if step == config.max_steps:
             stats.stop_reason = "budget"
             break
-        if reply.action not in actions:
-            stats.stop_reason = f"invalid action {reply.action!r}"
+        if reply.action is None or reply.action not in actions:
+            # a policy that found its own reply invalid (no action) has said why in its reasoning
+            stats.stop_reason = "invalid action"
+            if reply.action is not None:
+                checkpoint.reasoning += f" [{reply.action.name!r} is not one of the executable actions]"
             break
-        (child,) = await world.expand([(state, reply.action)])
-        route.append(reply.action)
-        history.append(View(tuple(route), child.observation, child.frames))
+        (child,) = await world.expand([pair(state, reply.action)])
+        taken.append(reply.action)
+        history.append(View(tuple(taken), child.observation, child.frames))
         state = child.state
         stats.steps = step + 1
     final = checkpoints[-1]
@@ -136,4 +142,5 @@ async def active(
         checkpoints.append(final)
     stats.renders = world.renders
     stats.wall_s = time.perf_counter() - started
+    route = [a.name for a in taken]  # names at the trace boundary
     return _result(task, "active", final, route, stats, checkpoints, history if images else None, forced=forced)

@@ -25,12 +25,14 @@ import numpy as np
 
 from pw_ray.agents.base import Candidate, Question
 from pw_ray.config import SearchConfig
+from pw_ray.search._world import executable, pair
 from pw_ray.search.interfaces import Agents, Expansion, Pair, TaskWorld
-from pw_ray.search.result import Checkpoint, SolveResult, Stats, StepTrace
+from pw_ray.search.result import Checkpoint, Fault, SolveResult, Stats, StepTrace
 from pw_ray.search.schedule import width
 from pw_ray.search.tree import Node, route_views
 from pw_ray.tasks.answers import parse_answer
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.world.actions import Action
 from pw_ray.world.imaging import encode_png, encode_thumbnail
 
 
@@ -44,7 +46,7 @@ class _Draft:
     kept: list[Node]
     rendered: int
     duplicates: int
-    faults: list[str] = field(default_factory=list)
+    faults: list[Fault] = field(default_factory=list)
     seconds: dict[str, float] = field(default_factory=dict)
 
 
@@ -75,12 +77,12 @@ class ParallelWorldSearch:
         root_exp = await world.reset()
         root = Node(0, None, None, 0, root_exp.state, root_exp.key, root_exp.observation, kept=True)
         self._thumbnail(root)
-        (root.actions,) = await world.actions([root.state])
+        (root.actions,) = await executable(world, [root.state])
         nodes: list[Node] = [root]
         retained, top = [root], root
         checkpoints: list[Checkpoint] = []
         traces: list[StepTrace] = []
-        faults: list[str] = []
+        faults: list[Fault] = []
         final: Checkpoint | None = None
 
         draft = await self._draft(1, retained, top, question, world)
@@ -160,11 +162,11 @@ class ParallelWorldSearch:
     async def _draft(self, t: int, retained: Sequence[Node], top: Node, question: Question, world: TaskWorld) -> _Draft:
         clock = time.perf_counter()
         seconds: dict[str, float] = {}
-        pairs: list[tuple[Node, str]] = [(node, a) for node in retained for a in node.actions]
+        pairs: list[tuple[Node, Action]] = [(node, a) for node in retained for a in node.actions]
         k = width(t, question.category, self.config.schedule)
         if not pairs:
             return _Draft(t, k, [], [], 0, 0)
-        raw: list[Pair] = [(node.state, a) for node, a in pairs]
+        raw: list[Pair] = [pair(node.state, a) for node, a in pairs]
         children: list[Node] = []
         to_render: list[int] = []
         if self.config.dedupe:
@@ -188,11 +190,11 @@ class ParallelWorldSearch:
         clock2 = time.perf_counter()
         expansions = await world.expand([raw[i] for i in to_render])
         seconds["expand"] = time.perf_counter() - clock2
-        faults: list[str] = []
+        faults: list[Fault] = []
         for i, exp in zip(to_render, expansions, strict=True):
             child = children[i]
             if child.state and child.state != exp.state:
-                faults.append(f"step {t}: {child.action!r} gave a different state when rendered than when probed")
+                faults.append(Fault("probe mismatch", t, _name(child)))
             child.state, child.key, child.observation, child.frames = exp.state, exp.key, exp.observation, exp.frames
         live = [children[i] for i in to_render]
         ids = [str(i) for i in range(len(live))]
@@ -207,7 +209,7 @@ class ParallelWorldSearch:
         kept = [live[int(cid)] for cid in order[:k]]
         clock4 = time.perf_counter()
         if self.config.replay != "off" and kept:
-            replays = await world.expand([(n.parent.state, n.action) for n in kept if n.parent and n.action])
+            replays = await world.expand([pair(n.parent.state, n.action) for n in kept if n.parent and n.action])
             for node, again in zip(kept, replays, strict=True):
                 if self.config.replay == "verify":
                     faults += _compare(t, node, again)
@@ -218,7 +220,7 @@ class ParallelWorldSearch:
                     again.frames,
                 )
         seconds["replay"] = time.perf_counter() - clock4
-        for node, acts in zip(kept, await world.actions([n.state for n in kept]), strict=True):
+        for node, acts in zip(kept, await executable(world, [n.state for n in kept]), strict=True):
             node.actions = acts
             node.kept = True
         seconds["total"] = time.perf_counter() - clock
@@ -231,7 +233,7 @@ class ParallelWorldSearch:
         previous: Sequence[Node],
         stats: Stats,
         traces: list[StepTrace],
-        faults: list[str],
+        faults: list[Fault],
     ) -> tuple[list[Node], Node]:
         for child in draft.candidates:
             child.id = len(nodes)
@@ -240,7 +242,7 @@ class ParallelWorldSearch:
         stats.candidates += len(draft.candidates)
         stats.duplicates_pruned += draft.duplicates
         stats.verifier_calls += 1
-        stats.replay_mismatches += sum("replay" in f for f in draft.faults)
+        stats.replay_mismatches += len(draft.faults)  # every kind is a world that differed
         faults += draft.faults
         traces.append(
             StepTrace(
@@ -262,13 +264,18 @@ class ParallelWorldSearch:
         return list(draft.kept), draft.kept[0]
 
 
-def _compare(t: int, node: Node, again: Expansion) -> list[str]:
+def _compare(t: int, node: Node, again: Expansion) -> list[Fault]:
     problems = []
     if again.state != node.state:
-        problems.append(f"step {t}: replay of {node.action!r} gave a different state than its candidate")
+        problems.append(Fault("replay state mismatch", t, _name(node)))
     elif node.observation is not None and not np.array_equal(again.observation.rgb, node.observation.rgb):
-        problems.append(f"step {t}: replay of {node.action!r} rendered a different image than its candidate")
+        problems.append(Fault("replay image mismatch", t, _name(node)))
     return problems
+
+
+def _name(child: Node) -> str:
+    assert child.action is not None, "only a child is simulated again"
+    return child.action.name
 
 
 async def _cancel(future: asyncio.Future[_Draft] | None) -> None:

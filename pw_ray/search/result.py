@@ -1,9 +1,65 @@
-"""What solving one question returns: the answer, its correctness, the route and a full trace."""
+"""What solving one question returns: the answer, its correctness, the route and a full trace.
+
+Why a search stopped, why a node was pruned and what kind of fault was detected are closed sets
+of strings (``Literal`` types that mypy checks): results, traces, bench rows and reports hold
+exactly these strings, so rows written by older runs read the same.
+"""
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Literal
+
+StopReason = Literal[
+    "confident",
+    "budget",
+    "no executable action",
+    "only duplicate worlds",
+    "stop",
+    "invalid action",
+    "single view",
+]
+"""Why a method stopped exploring.
+
+- ``confident``: a valid answer whose confidence passed the method's threshold;
+- ``budget``: the step budget (``L``, or Active's ``max_steps``);
+- ``no executable action``: ParallelWorld's retained branches offer no action;
+- ``only duplicate worlds``: every ParallelWorld candidate repeats a world of its route;
+- ``stop``: the Active policy stopped;
+- ``invalid action``: the Active policy named an action it was not offered;
+- ``single view``: Passive, whose budget is the start view.
+"""
+
+PruneReason = Literal["duplicate"]
+"""Why a node was neither rendered nor ranked: ``duplicate``, the same world as a sibling or an
+ancestor on its route."""
+
+FaultKind = Literal["probe mismatch", "replay state mismatch", "replay image mismatch"]
+"""A world simulated twice that differed: the rendered child's state is not the probed one
+(``probe mismatch``), or a kept child's replay from its parent gave another state (``replay state
+mismatch``) or the same state but another image (``replay image mismatch``)."""
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A detected fault: one action, simulated again at one step, gave a different child."""
+
+    kind: FaultKind
+    step: int
+    action: str
+    """The action's name."""
+
+    @property
+    def message(self) -> str:
+        """One line, as results and traces hold it."""
+        if self.kind == "probe mismatch":
+            return f"step {self.step}: {self.action!r} gave a different state when rendered than when probed"
+        if self.kind == "replay state mismatch":
+            return f"step {self.step}: replay of {self.action!r} gave a different state than its candidate"
+        return f"step {self.step}: replay of {self.action!r} rendered a different image than its candidate"
+
+    def __str__(self) -> str:
+        return self.message
 
 
 @dataclass
@@ -36,11 +92,13 @@ class Stats:
     """Counts and timings for one question."""
 
     steps: int = 0
-    stop_reason: str = ""
+    stop_reason: StopReason | None = None
+    """``None`` only while the method runs."""
     candidates: int = 0
     renders: int = 0
     duplicates_pruned: int = 0
     replay_mismatches: int = 0
+    """Detected faults of every kind (:data:`FaultKind`): worlds that differed when simulated again."""
     verifier_calls: int = 0
     answer_calls: int = 0
     policy_calls: int = 0
@@ -96,7 +154,8 @@ class SolveResult:
     steps: list[StepTrace] = field(default_factory=list)
     nodes: list[dict[str, Any]] = field(default_factory=list)
     """Every node: id, parent, action, depth, verifier rank, kept / pruned."""
-    replay_faults: list[str] = field(default_factory=list)
+    replay_faults: list[Fault] = field(default_factory=list)
+    """Every detected fault, in order; serialised as their messages."""
     route_images: list[bytes] = field(default_factory=list, repr=False)
     """PNG of each route observation, root first (when ``search.route_images`` is on)."""
     thumbnails: dict[int, bytes] = field(default_factory=dict, repr=False)
@@ -119,6 +178,7 @@ class SolveResult:
         out.pop("thumbnails")
         out["stats"]["agent_calls"] = self.stats.agent_calls
         out["parsed"] = list(self.parsed) if isinstance(self.parsed, tuple) else self.parsed
+        out["replay_faults"] = [f.message for f in self.replay_faults]
         return out
 
     def decisions(self) -> dict[str, Any]:

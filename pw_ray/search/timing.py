@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View
 from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
 from pw_ray.search.result import Stats
+from pw_ray.world.actions import Action
 
 
 @dataclass
@@ -100,7 +101,7 @@ class _Policy:
     def __init__(self, inner: Agents, clock: Clock) -> None:
         self.inner, self.clock = inner, clock
 
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
+    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
         started = time.perf_counter()
         try:
             return await self.inner.policy.act(question, history, actions)

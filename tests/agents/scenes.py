@@ -9,11 +9,14 @@ from pw_ray import Simulator
 from pw_ray.agents import Question, View
 from pw_ray.config import WorldConfig
 from pw_ray.world import CameraPose
+from pw_ray.world.actions import Action, Kind
 from pw_ray.world.builtin import mjcf_document, open_box, table
 
 #: The agents' geometry is set for the default 320x240 camera.
 DEFAULT = WorldConfig()
 TOP = 0.75
+#: What a view from the next pose of the route was reached by: the camera moved, the world did not.
+LOOK = Action(Kind.TURN_LEFT)
 
 
 def body(name: str, size: tuple[float, float, float], rgba: str, x: float, y: float, z: float = TOP) -> str:
@@ -48,11 +51,12 @@ def views(
     for pose in poses:
         with Simulator.for_scene(xml, registry, config=DEFAULT, start_camera=pose, allowed_actions=allowed) as sim:
             root = sim.reset()
-            out.append(View(("look",) * len(out), root.observation))
+            out.append(View((LOOK,) * len(out), root.observation))
             state = root.state
             if pose is poses[-1]:
-                done: list[str] = []
-                for action in actions:
+                done: list[Action] = []
+                for name in actions:
+                    action = Action.parse(name)
                     child = sim.step(state, action)
                     done.append(action)
                     out.append(View(tuple(done), child.observation, child.frames))

@@ -8,6 +8,7 @@ from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
 from pw_ray.agents.offline.policy import frontier_centre, predicted_pose
 from pw_ray.agents.offline.scene import Region
 from pw_ray.world import CameraPose
+from pw_ray.world.actions import Action
 from tests.agents.scenes import FRONT, TOP, screen, views
 
 #: the table top behind and in front of a screen at x = 0.15, one object height deep
@@ -53,10 +54,10 @@ def test_a_view_from_above_gains_what_the_screen_hid() -> None:
 
 def test_predicted_poses_follow_the_documented_steps() -> None:
     pose = CameraPose(pos=(0.0, 0.0, 1.0), yaw=90.0, pitch=0.0)
-    forward = predicted_pose(pose, "move_forward")
+    forward = predicted_pose(pose, Action.parse("move_forward"))
     assert forward is not None and np.allclose(forward.pos, (0.0, 0.25, 1.0))
-    up = predicted_pose(pose, "move_up")
+    up = predicted_pose(pose, Action.parse("move_up"))
     assert up is not None and np.isclose(up.pos[2], 1.25)
-    looked = predicted_pose(pose, "turn_down")
+    looked = predicted_pose(pose, Action.parse("turn_down"))
     assert looked is not None and looked.pitch == -15.0
-    assert predicted_pose(pose, "pick_up cube") is None
+    assert predicted_pose(pose, Action.parse("pick_up cube")) is None

@@ -21,6 +21,8 @@ from pw_ray.agents import (
 from pw_ray.config import WorldConfig
 from pw_ray.tasks import load_tasks, parse_answer, score
 from pw_ray.world import Transition
+from pw_ray.world.actions import Action, Kind
+from tests.agents.scenes import LOOK
 
 MINI = load_tasks("builtin:mini")
 DEFAULT = WorldConfig()  # the agents' pixel thresholds are set for 320x240
@@ -72,16 +74,16 @@ def test_agents_run_on_tasks_whose_answers_were_removed() -> None:
         with Simulator.for_task(blind, DEFAULT) as sim:
             root = sim.reset()
             history = [View((), root.observation)]
-            names = [a.name for a in sim.actions(root.state)]
+            actions = sim.actions(root.state)
             cands = [
-                Candidate(str(i), View((n,), sim.step(root.state, n).observation)) for i, n in enumerate(names[:6])
+                Candidate(str(i), View((a,), sim.step(root.state, a).observation)) for i, a in enumerate(actions[:6])
             ]
             order = asyncio.run(verifier.rank(q, history, cands))
             assert sorted(order) == sorted(c.id for c in cands)
             reply = asyncio.run(answerer.answer(q, history))
             assert 0.0 <= reply.confidence <= 1.0
-            move = asyncio.run(policy.act(q, history, names))
-            assert move.action in names or move.action == "stop"
+            move = asyncio.run(policy.act(q, history, actions))
+            assert (move.action is None) == move.stop and (move.stop or move.action in actions)
 
 
 def test_occlusion_abstains_until_the_object_is_seen() -> None:
@@ -92,7 +94,7 @@ def test_occlusion_abstains_until_the_object_is_seen() -> None:
         start = OfflineAnswerer().answer_sync(q, [View((), root.observation)])
         assert parse_answer(task, start.answer) is None and start.confidence < 0.5
         seen = _explore(sim, root, "hidden_object")
-        reply = OfflineAnswerer().answer_sync(q, [View((), root.observation), View(("...",), seen.observation)])
+        reply = OfflineAnswerer().answer_sync(q, [View((), root.observation), View((LOOK,), seen.observation)])
     assert score(task, parse_answer(task, reply.answer)) and reply.confidence > 0.5
 
 
@@ -103,8 +105,8 @@ def test_verifier_prefers_the_branch_that_reveals_the_target() -> None:
         root = sim.reset()
         revealing = _explore(sim, root, "hidden_object")
         others = [sim.step(root.state, a) for a in ("turn_left", "turn_right", "move_backward")]
-        cands = [Candidate(f"c{i}", View(("x",), t.observation)) for i, t in enumerate(others)]
-        cands.insert(1, Candidate("reveal", View(("x",), revealing.observation)))
+        cands = [Candidate(f"c{i}", View((LOOK,), t.observation)) for i, t in enumerate(others)]
+        cands.insert(1, Candidate("reveal", View((LOOK,), revealing.observation)))
         order = OfflineVerifier().rank_sync(q, [View((), root.observation)], cands)
     assert order[0] == "reveal"
 
@@ -116,7 +118,7 @@ def test_count_is_not_trusted_while_part_of_the_table_is_unseen() -> None:
         root = sim.reset()
         route = [View((), root.observation)]
         state = root.state
-        for a in ("turn_left", "turn_right", "turn_left"):  # looking again from the same spot
+        for a in map(Action.parse, ("turn_left", "turn_right", "turn_left")):  # looking again from the same spot
             child = sim.step(state, a)
             route.append(View((a,), child.observation))
             state = child.state
@@ -131,15 +133,15 @@ def test_active_policy_tries_the_slope_for_a_sliding_question() -> None:
     policy = OfflineActivePolicy()
     with Simulator.for_task(task, DEFAULT) as sim:
         root = sim.reset()
-        first = policy.act_sync(q, [View((), root.observation)], [a.name for a in sim.actions(root.state)])
-        assert first.action.startswith("pick_up ")
+        first = policy.act_sync(q, [View((), root.observation)], sim.actions(root.state))
+        assert first.action is not None and first.action.kind is Kind.PICK_UP
         held = sim.step(root.state, first.action)
         history = [View((), root.observation), View((first.action,), held.observation)]
-        second = policy.act_sync(q, history, [a.name for a in sim.actions(held.state)])
-        assert second.action.endswith(" on slope")
+        second = policy.act_sync(q, history, sim.actions(held.state))
+        assert second.action == Action(Kind.PUT_ON_SLOPE, obj=first.action.obj)
         placed = sim.step(held.state, second.action)
         history.append(View((first.action, second.action), placed.observation, placed.frames))
-        reply = policy.act_sync(q, history, [a.name for a in sim.actions(placed.state)])
+        reply = policy.act_sync(q, history, sim.actions(placed.state))
     assert parse_answer(task, reply.answer) is not None and reply.confidence > 0.8
     assert score(task, parse_answer(task, reply.answer))
 
@@ -150,13 +152,14 @@ def test_verifier_judges_each_candidate_against_its_own_route() -> None:
     q = Question.from_task(task.without_answer())
     with Simulator.for_task(task, DEFAULT) as sim:
         root = sim.reset()
-        up = sim.step(root.state, "move_up")
-        left = sim.step(root.state, "turn_left")
+        move_up, turn_left = Action(Kind.MOVE_UP), Action(Kind.TURN_LEFT)
+        up = sim.step(root.state, move_up)
+        left = sim.step(root.state, turn_left)
         history = [View((), root.observation)]
         seen_before = Candidate(
-            "revisit", View(("move_up", "x"), up.observation), (history[0], View(("move_up",), up.observation))
+            "revisit", View((move_up, LOOK), up.observation), (history[0], View((move_up,), up.observation))
         )
-        fresh = Candidate("fresh", View(("turn_left",), left.observation), tuple(history))
+        fresh = Candidate("fresh", View((turn_left,), left.observation), tuple(history))
         as_if_top = OfflineVerifier().rank_sync(q, history, [Candidate("revisit", seen_before.view), fresh])
         own = OfflineVerifier().rank_sync(q, history, [seen_before, fresh])
     assert as_if_top[0] == "revisit"  # against the top route alone it looks new
@@ -173,17 +176,17 @@ def test_active_policy_uses_every_camera_action_and_predicts_gain() -> None:
     with Simulator.for_task(task, DEFAULT) as sim:
         root = sim.reset()
         history = [View((), root.observation)]
-        names = [a.name for a in sim.actions(root.state)]
-        reply = OfflineActivePolicy().act_sync(q, history, names)
+        actions = sim.actions(root.state)
+        reply = OfflineActivePolicy().act_sync(q, history, actions)
         occupancy = route_map(q, history)
         assert occupancy is not None
         obs = root.observation
         gains = {}
-        for a in names:
+        for a in actions:
             pose = predicted_pose(obs.camera, a)
             assert pose is not None
             gains[a] = occupancy.predicted_gain(pose.pos, pose.yaw, pose.pitch, obs.fovy, 4 / 3)
-    assert {"move_up", "move_down", "turn_up", "turn_down"} <= set(gains)
+    assert {"move_up", "move_down", "turn_up", "turn_down"} <= {a.name for a in gains}
     assert reply.action == max(gains, key=gains.__getitem__)
     assert gains[reply.action] > 0
 
@@ -197,5 +200,5 @@ def test_without_depth_nothing_is_measured_and_nothing_breaks() -> None:
         child = dataclasses.replace(sim.step(root.state, "move_up").observation, depth=None)
     reply = OfflineAnswerer().answer_sync(q, [View((), flat)])
     assert reply.answer == "unknown" and reply.confidence == 0.0
-    order = OfflineVerifier().rank_sync(q, [View((), flat)], [Candidate("a", View(("move_up",), child))])
+    order = OfflineVerifier().rank_sync(q, [View((), flat)], [Candidate("a", View((Action(Kind.MOVE_UP),), child))])
     assert order == ["a"]

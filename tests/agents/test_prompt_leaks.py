@@ -79,13 +79,13 @@ def _prompts(task: TaskRecord) -> tuple[Question, list[Prompt], list[str], set[s
         candidates = []
         for i, action in enumerate(actions):
             child = sim.step(root.state, action)
-            candidates.append(Candidate(str(i), View((action.name,), child.observation, child.frames)))
+            candidates.append(Candidate(str(i), View((action,), child.observation, child.frames)))
     names = [a.name for a in actions]
     prompts = [
         verifier_prompt(BACKEND, question, [start], candidates),
         answer_prompt(BACKEND, question, [start]),
         answer_prompt(BACKEND, question, [start], force=True),
-        active_prompt(BACKEND, question, [start], names),
+        active_prompt(BACKEND, question, [start], actions),
         *(answer_prompt(BACKEND, question, [start, c.view]) for c in candidates),
     ]
     return question, prompts, names, seen

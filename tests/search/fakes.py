@@ -10,10 +10,16 @@ import numpy as np
 
 from pw_ray.agents.base import ActiveReply, AnswerReply, Candidate, Question, View
 from pw_ray.search.interfaces import Agents, Expansion, Pair, Probe
+from pw_ray.world.actions import Action
 from pw_ray.world.camera import CameraPose
 from pw_ray.world.observation import Observation
 
-CANCELS = {("l", "r"), ("r", "l")}
+A, B, C = "move_down", "move_forward", "move_up"
+"""Three action names in name order (the default verifier ranks paths in name order)."""
+X, Y = "move_left", "move_right"
+L, R = "turn_left", "turn_right"
+"""Two actions that cancel out: the world after L then R is the world before them."""
+CANCELS = {(L, R), (R, L)}
 
 
 def path_of(state: bytes) -> tuple[str, ...]:
@@ -22,7 +28,7 @@ def path_of(state: bytes) -> tuple[str, ...]:
 
 
 def canonical(path: tuple[str, ...]) -> tuple[str, ...]:
-    """World identity: an 'l' followed by an 'r' (or back) cancels out, like turn_left/turn_right."""
+    """World identity: an L followed by an R (or back) cancels out."""
     out: list[str] = []
     for a in path:
         if out and (out[-1], a) in CANCELS:
@@ -38,13 +44,15 @@ def image(path: tuple[str, ...]) -> Observation:
 
 
 class FakeWorld:
-    """States are 'root/a/b' paths; ``actions_of`` scripts A(ξ)."""
+    """States are 'root/a/b' paths of action names; ``actions_of`` scripts A(ξ) by name."""
 
     def __init__(self, actions_of: Callable[[tuple[str, ...]], list[str]] | None = None, delay: float = 0.0) -> None:
-        self.actions_of = actions_of or (lambda path: ["a", "b", "c"])
+        self.actions_of = actions_of or (lambda path: [A, B, C])
         self.delay = delay
         self.expand_calls: list[list[Pair]] = []
         self.plant_on_replay: tuple[str, ...] | None = None
+        self.plant_on_render: tuple[str, ...] | None = None
+        """A path whose first rendering differs from its probe."""
         self._renders = 0
 
     @property
@@ -72,23 +80,32 @@ class FakeWorld:
         for s, a in pairs:
             child = self._child(s, a)
             path = path_of(child)
-            if self.plant_on_replay == path and sum(p == (s, a) for call in self.expand_calls for p in call) == 2:
+            times = sum(p == (s, a) for call in self.expand_calls for p in call)
+            if self.plant_on_replay == path and times == 2:
                 child = child + b"!"  # the replay differs from the candidate
+            if self.plant_on_render == path and times == 1:
+                child = child + b"?"  # the rendered child differs from its probe
             self._renders += 1
             out.append(Expansion(a, child, "/".join(canonical(path)), image(path)))
         return out
 
 
+def names(view: View) -> tuple[str, ...]:
+    """The names of a view's actions, which agents are handed as :class:`Action` objects."""
+    assert all(isinstance(a, Action) for a in view.actions), view.actions
+    return tuple(a.name for a in view.actions)
+
+
 class ScriptedVerifier:
-    """Orders candidates by ``key(action path)`` (ascending); records what it saw."""
+    """Orders candidates by ``key(action names)`` (ascending); records what it saw."""
 
     def __init__(self, key: Callable[[tuple[str, ...]], object] | None = None) -> None:
         self.key = key or (lambda path: path)
         self.calls: list[list[tuple[str, ...]]] = []
 
     async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
-        self.calls.append([c.view.actions for c in candidates])
-        return [c.id for c in sorted(candidates, key=lambda c: self.key(c.view.actions))]  # type: ignore[arg-type, return-value]
+        self.calls.append([names(c.view) for c in candidates])
+        return [c.id for c in sorted(candidates, key=lambda c: self.key(names(c.view)))]  # type: ignore[arg-type, return-value]
 
 
 class ScriptedAnswerer:
@@ -104,21 +121,27 @@ class ScriptedAnswerer:
     async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
         if self.delay:
             await asyncio.sleep(self.delay)
-        self.routes.append([v.actions for v in route])
+        self.routes.append([names(v) for v in route])
         self.forces.append(force)
         answer, confidence = self.script[min(len(self.routes), len(self.script)) - 1]
         return AnswerReply(answer, confidence, "scripted")
 
 
 class ScriptedPolicy:
+    """Replies from a script; records the actions it was offered, by name."""
+
     def __init__(self, moves: Sequence[ActiveReply]) -> None:
         self.moves = list(moves)
         self.calls = 0
+        self.offered: list[list[str]] = []
 
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
+    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
         self.calls += 1
+        assert all(isinstance(a, Action) for a in actions), actions
+        self.offered.append([a.name for a in actions])
         return self.moves[min(self.calls, len(self.moves)) - 1]
 
 
 def agents(verifier: object, answerer: object, policy: object | None = None) -> Agents:
-    return Agents(verifier, answerer, policy or ScriptedPolicy([ActiveReply("stop", "", "x", 0.0)]))  # type: ignore[arg-type]
+    stop = ActiveReply(None, "", "x", 0.0, stop=True)
+    return Agents(verifier, answerer, policy or ScriptedPolicy([stop]))  # type: ignore[arg-type]

@@ -4,17 +4,25 @@ from __future__ import annotations
 
 import asyncio
 
+import pytest
+
 from pw_ray.agents.base import ActiveReply
 from pw_ray.config import ActiveConfig
+from pw_ray.errors import ActionError
 from pw_ray.search.baselines import active, passive
 from pw_ray.tasks.answers import score
+from pw_ray.world.actions import Action
 
-from .fakes import FakeWorld, ScriptedAnswerer, ScriptedPolicy, ScriptedVerifier, agents
+from .fakes import A, B, C, FakeWorld, ScriptedAnswerer, ScriptedPolicy, ScriptedVerifier, agents
 from .test_parallel_world import TASK
 
 
 def move(action: str, answer: str = "unknown", confidence: float = 0.0) -> ActiveReply:
-    return ActiveReply(action, "", answer, confidence)
+    return ActiveReply(Action.parse(action), "", answer, confidence)
+
+
+def stop(answer: str = "unknown", confidence: float = 0.0) -> ActiveReply:
+    return ActiveReply(None, "", answer, confidence, stop=True)
 
 
 def test_passive_answers_from_the_start_view_only() -> None:
@@ -34,21 +42,22 @@ def test_passive_forces_a_final_choice_when_the_single_view_is_not_enough() -> N
 
 
 def test_active_stops_on_confidence_only_after_min_steps() -> None:
-    policy = ScriptedPolicy([move("a", "pencil", 0.9), move("b", "pencil", 0.9), move("c", "pencil", 0.9)])
+    policy = ScriptedPolicy([move(A, "pencil", 0.9), move(B, "pencil", 0.9), move(C, "pencil", 0.9)])
     cfg = ActiveConfig(min_steps=2, threshold=0.8)
     result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), ScriptedAnswerer([]), policy), cfg))
-    assert result.route == ["a", "b"] and result.stats.stop_reason == "confident" and score(TASK, result.parsed)
+    assert policy.offered == [[A, B, C]] * 3
+    assert result.route == [A, B] and result.stats.stop_reason == "confident" and score(TASK, result.parsed)
 
 
 def test_active_stop_action_budget_and_forced_final_choice() -> None:
     answerer = ScriptedAnswerer([("straw", 0.1)])
-    stop = ScriptedPolicy([move("a"), move("stop", "not sure")])
-    result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, stop), ActiveConfig()))
-    assert result.stats.stop_reason == "stop" and result.route == ["a"]
-    assert answerer.routes == [[(), ("a",)]]  # the last answer abstained: one forced choice over the history
+    stops = ScriptedPolicy([move(A), stop("not sure")])
+    result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, stops), ActiveConfig()))
+    assert result.stats.stop_reason == "stop" and result.route == [A]
+    assert answerer.routes == [[(), (A,)]]  # the last answer abstained: one forced choice over the history
     assert answerer.forces == [True] and result.forced
     assert result.answer == "straw" and score(TASK, result.parsed) is False
-    budget = ScriptedPolicy([move("a", "pencil", 0.5)])
+    budget = ScriptedPolicy([move(A, "pencil", 0.5)])
     final = ScriptedAnswerer([("pencil", 0.6)])
     capped = asyncio.run(
         active(TASK, FakeWorld(), agents(ScriptedVerifier(), final, budget), ActiveConfig(max_steps=4))
@@ -60,6 +69,26 @@ def test_active_stop_action_budget_and_forced_final_choice() -> None:
 
 def test_active_is_not_forced_when_it_stops_confident() -> None:
     answerer = ScriptedAnswerer([("straw", 0.1)])
-    policy = ScriptedPolicy([move("a", "pencil", 0.95)])
+    policy = ScriptedPolicy([move(A, "pencil", 0.95)])
     result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, policy), ActiveConfig()))
     assert result.stats.stop_reason == "confident" and not result.forced and answerer.routes == []
+
+
+def test_active_ends_on_an_action_it_was_not_offered_and_says_which() -> None:
+    answerer = ScriptedAnswerer([("straw", 0.1)])
+    policy = ScriptedPolicy([move(A), move("turn_left", "pencil", 0.5)])  # offered: A, B, C
+    result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, policy), ActiveConfig()))
+    assert result.stats.stop_reason == "invalid action" and result.route == [A] and result.stats.steps == 1
+    assert "'turn_left' is not one of the executable actions" in result.checkpoints[1].reasoning
+    assert answerer.forces == [True] and answerer.routes == [[(), (A,)]] and result.forced
+    # a policy that finds its model's reply invalid names no action, and is not stopping
+    invalid = ScriptedPolicy([ActiveReply(None, "invalid reply: 'fly' is not an action name", "pencil", 0.9)])
+    cfg = ActiveConfig(min_steps=1)
+    result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, invalid), cfg))
+    assert result.stats.stop_reason == "invalid action" and result.route == []
+    assert result.checkpoints[0].reasoning == "invalid reply: 'fly' is not an action name"
+
+
+def test_a_reply_that_stops_names_no_action() -> None:
+    with pytest.raises(ActionError, match="stops names no action"):
+        ActiveReply(Action.parse(A), "", "x", 0.0, stop=True)

@@ -14,7 +14,7 @@ from pw_ray.search.schedule import width
 from pw_ray.tasks import TaskRecord
 from pw_ray.tasks.answers import score
 
-from .fakes import FakeWorld, ScriptedAnswerer, ScriptedVerifier, agents, path_of
+from .fakes import A, B, C, FakeWorld, L, R, ScriptedAnswerer, ScriptedVerifier, X, Y, agents, path_of
 
 TASK = TaskRecord(
     id="q1",
@@ -33,7 +33,7 @@ def run(config: SearchConfig, world: FakeWorld, verifier: ScriptedVerifier, answ
 
 def test_candidates_are_every_executable_action_of_every_retained_branch() -> None:
     # A(ξ) depends on the state: 3 actions at even depth, 2 at odd depth
-    world = FakeWorld(lambda path: ["a", "b", "c"] if len(path) % 2 == 0 else ["x", "y"])
+    world = FakeWorld(lambda path: [A, B, C] if len(path) % 2 == 0 else [X, Y])
     cfg = SearchConfig(max_steps=5, dedupe=False)
     result = run(cfg, world, ScriptedVerifier(), ScriptedAnswerer(LOW))
     retained = [0]
@@ -59,17 +59,17 @@ def test_width_is_honoured_at_every_step(schedule: ScheduleConfig) -> None:
 
 
 def test_answer_sees_one_view_per_depth_of_the_current_top_route() -> None:
-    # step 1 (K=3) keeps a, b, c with a on top; step 2 (K=1) promotes a child of b, so the
-    # route's ancestry must switch from a to b.
+    # step 1 (K=3) keeps A, B, C with A on top; step 2 (K=1) promotes a child of B, so the
+    # route's ancestry must switch from A to B.
     def key(path: tuple[str, ...]) -> object:
         if len(path) == 1:
             return path
-        return (0 if path[0] == "b" else 1, path)
+        return (0 if path[0] == B else 1, path)
 
     answerer = ScriptedAnswerer(LOW)
     result = run(SearchConfig(max_steps=3, dedupe=False), FakeWorld(), ScriptedVerifier(key), answerer)
-    assert answerer.routes[0] == [(), ("a",)]
-    assert answerer.routes[1] == [(), ("b",), ("b", "a")]
+    assert answerer.routes[0] == [(), (A,)]
+    assert answerer.routes[1] == [(), (B,), (B, A)]
     for route in answerer.routes:
         assert [len(p) for p in route] == list(range(len(route)))  # one observation per depth
         assert all(route[i + 1][:i] == route[i][:i] for i in range(len(route) - 1))  # one chain
@@ -112,38 +112,48 @@ def test_a_root_without_executable_actions_is_answered_with_a_forced_choice() ->
 
 
 def test_a_search_with_only_duplicate_worlds_left_is_answered_with_a_forced_choice() -> None:
-    # 'l' then 'r' returns to the root: at step 2 every child repeats a world of its route
-    world = FakeWorld(lambda path: ["l"] if not path else ["r"])
+    # L then R returns to the root: at step 2 every child repeats a world of its route
+    world = FakeWorld(lambda path: [L] if not path else [R])
     answerer = ScriptedAnswerer([("unknown", 0.1), ("straw", 0.4)])
     result = run(SearchConfig(max_steps=6), world, ScriptedVerifier(), answerer)
     assert result.stats.stop_reason == "only duplicate worlds" and result.stats.steps == 1
-    assert answerer.forces == [False, True] and answerer.routes[-1] == [(), ("l",)]
+    assert answerer.forces == [False, True] and answerer.routes[-1] == [(), (L,)]
     assert result.forced and result.answer == "straw"
 
 
 def test_replay_verify_catches_a_planted_mismatch() -> None:
     world = FakeWorld()
-    world.plant_on_replay = ("a",)
+    world.plant_on_replay = (A,)
     result = run(SearchConfig(max_steps=1, replay="verify"), world, ScriptedVerifier(), ScriptedAnswerer(LOW))
     assert result.stats.replay_mismatches == 1
-    assert "replay of 'a' gave a different state" in result.replay_faults[0]
+    assert [(f.kind, f.step, f.action) for f in result.replay_faults] == [("replay state mismatch", 1, A)]
+    assert result.to_dict()["replay_faults"] == [f"step 1: replay of {A!r} gave a different state than its candidate"]
     quiet = FakeWorld()
-    quiet.plant_on_replay = ("a",)
+    quiet.plant_on_replay = (A,)
     off = run(SearchConfig(max_steps=1, replay="off"), quiet, ScriptedVerifier(), ScriptedAnswerer(LOW))
     assert off.stats.replay_mismatches == 0 and len(quiet.expand_calls) == 1
 
 
+def test_a_rendered_child_that_differs_from_its_probe_is_a_counted_fault() -> None:
+    world = FakeWorld()
+    world.plant_on_render = (B,)
+    result = run(SearchConfig(max_steps=1, replay="off"), world, ScriptedVerifier(), ScriptedAnswerer(LOW))
+    assert [(f.kind, f.step, f.action) for f in result.replay_faults] == [("probe mismatch", 1, B)]
+    assert result.stats.replay_mismatches == 1
+    assert result.to_dict()["replay_faults"] == [f"step 1: {B!r} gave a different state when rendered than when probed"]
+
+
 def test_duplicate_worlds_are_neither_rendered_nor_ranked() -> None:
-    world = FakeWorld(lambda path: ["l", "r", "f"])
-    verifier = ScriptedVerifier(lambda path: path)  # keeps 'f' last
+    world = FakeWorld(lambda path: [L, R, B])
+    verifier = ScriptedVerifier(lambda path: path)
     cfg = SearchConfig(max_steps=2, schedule=ScheduleConfig(kind="fixed", fixed_k=3), replay="off")
     result = run(cfg, world, verifier, ScriptedAnswerer(LOW))
-    # step 2: l->r and r->l return to the root's world
+    # step 2: L->R and R->L return to the root's world
     assert result.steps[1].duplicates == 2
     ranked = [p for call in verifier.calls for p in call]
-    assert ("l", "r") not in ranked and ("r", "l") not in ranked
+    assert (L, R) not in ranked and (R, L) not in ranked
     rendered = [path_of(s + b"/" + a.encode()) for call in world.expand_calls for s, a in call]
-    assert ("l", "r") not in rendered
+    assert (L, R) not in rendered
     dupes = [n for n in result.nodes if n["pruned"] == "duplicate"]
     assert {n["duplicate_of"] for n in dupes} == {0} and result.stats.duplicates_pruned == 2
 

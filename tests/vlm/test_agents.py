@@ -17,12 +17,16 @@ from hypothesis import strategies as st
 from pw_ray import ParallelWorld, load_tasks
 from pw_ray.agents.base import Candidate, Question, View
 from pw_ray.agents.vlm import VLMBackend, VLMVerifier, total_ranking, vlm_agents
-from pw_ray.config import Price, ProviderConfig
+from pw_ray.config import ActiveConfig, Price, ProviderConfig
+from pw_ray.search.baselines import active
 from pw_ray.vlm.messages import Prompt, Reply, Usage
+from pw_ray.world.actions import Action, Kind
 from pw_ray.world.camera import CameraPose
 from pw_ray.world.observation import Observation
 
 from ..conftest import TEST_API_KEY as KEY
+from ..search.fakes import A, FakeWorld
+from ..search.test_parallel_world import TASK
 from .server import LoopbackServer
 
 OBS = Observation(rgb=np.zeros((8, 8, 3), np.uint8), camera=CameraPose((0.0, 0.0, 1.0)), labels=("",))
@@ -71,7 +75,9 @@ def test_a_malformed_reply_is_repaired_once_then_counts_as_an_abstention() -> No
     reply = asyncio.run(agents.answerer.answer(QUESTION, [View((), OBS)]))
     assert (reply.answer, reply.confidence) == ("", 0.0) and len(hopeless.prompts) == 2
     assert backend.take("q1").invalid_replies == 1
-    order = asyncio.run(agents.verifier.rank(QUESTION, [], [Candidate(str(i), View(("a",), OBS)) for i in range(3)]))
+    order = asyncio.run(
+        agents.verifier.rank(QUESTION, [], [Candidate(str(i), View((Action(Kind.MOVE_UP),), OBS)) for i in range(3)])
+    )
     assert order == ["0", "1", "2"]  # unreadable ranking: the candidates' own order
 
 
@@ -87,7 +93,7 @@ def test_large_frontiers_are_ranked_in_chunks_then_merged() -> None:
         return Reply(reverse(prompt), Usage(), model, images=prompt.images)
 
     backend = VLMBackend(cfg(max_images_per_request=5), complete)
-    candidates = [Candidate(str(i), View(("a",), OBS)) for i in range(12)]
+    candidates = [Candidate(str(i), View((Action(Kind.MOVE_UP),), OBS)) for i in range(12)]
     order = asyncio.run(VLMVerifier(backend).rank(QUESTION, [View((), OBS)], candidates))
     assert sorted(order, key=int) == [str(i) for i in range(12)]
     assert all(p.images <= 5 for p in prompts)
@@ -173,3 +179,49 @@ def test_concurrent_solves_of_one_task_keep_separate_ledgers() -> None:
     assert [r.stats.model_calls for r in results] == [1, 1]
     assert sorted(r.stats.input_tokens for r in results) == [7, 100]
     assert sorted(r.stats.cost for r in results) == pytest.approx([0.007, 0.1])
+
+
+OFFERED = [Action(Kind.MOVE_FORWARD), Action(Kind.TURN_LEFT), Action(Kind.PICK_UP, obj="pencil")]
+
+
+def _step(action: Any) -> str:
+    return json.dumps({"action": action, "reasoning": "r", "answer": "pencil", "confidence": 0.4})
+
+
+def test_the_active_policy_is_offered_action_names_and_its_reply_is_parsed() -> None:
+    scripted = Scripted(_step("  pick_up   pencil "), _step("stop"))
+    agents, _ = vlm_agents(cfg(), scripted)
+    history = [View((), OBS), View((Action(Kind.TURN_LEFT),), OBS)]
+    picked = asyncio.run(agents.policy.act(QUESTION, history, OFFERED))
+    assert picked.action == Action(Kind.PICK_UP, obj="pencil") and not picked.stop
+    parts = scripted.prompts[0].parts
+    assert "Executable actions: move_forward; turn_left; pick_up pencil; stop" in parts
+    assert "Step 1: after actions ['turn_left']" in parts
+    stopped = asyncio.run(agents.policy.act(QUESTION, history, OFFERED))
+    assert stopped.stop and stopped.action is None and stopped.answer == "pencil"
+
+
+@pytest.mark.parametrize(
+    ("named", "why"),
+    [
+        ("pick_up straw", "'pick_up straw' is not one of the executable actions"),
+        ("turn_right", "'turn_right' is not one of the executable actions"),
+        ("fly away", "'fly away' is not an action name"),
+        (7, "'7' is not an action name"),
+    ],
+)
+def test_an_active_reply_naming_an_action_not_offered_is_invalid(named: Any, why: str) -> None:
+    agents, backend = vlm_agents(cfg(), Scripted(_step(named)))
+    reply = asyncio.run(agents.policy.act(QUESTION, [View((), OBS)], OFFERED))
+    assert reply.action is None and not reply.stop and f"[invalid reply: {why}]" in reply.reasoning
+    assert (reply.answer, reply.confidence) == ("pencil", 0.4)
+    assert backend.take("q1").calls == 1  # read, not repaired: the reply was well-formed
+
+
+def test_active_over_a_vlm_ends_on_an_invalid_action_with_a_forced_choice() -> None:
+    final = json.dumps({"answer": "straw", "confidence": 0.3, "reasoning": "forced"})
+    agents, _ = vlm_agents(cfg(), Scripted(_step(A), _step("fly"), final))
+    result = asyncio.run(active(TASK, FakeWorld(), agents, ActiveConfig()))
+    assert result.route == [A] and result.stats.stop_reason == "invalid action"
+    assert "'fly' is not an action name" in result.checkpoints[1].reasoning
+    assert result.forced and result.answer == "straw"

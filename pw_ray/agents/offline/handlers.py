@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -33,10 +32,9 @@ from pw_ray.agents.offline.scene import (
 )
 from pw_ray.agents.perception import COLOUR_WORDS, Percept, focal_pixels, merge, perceive
 from pw_ray.tasks.answers import normalize
-from pw_ray.world.actions import camera_actions
+from pw_ray.world.actions import Kind
 
 UNKNOWN = "unknown"
-CAMERA_ACTIONS = frozenset(a.name for a in camera_actions())
 
 
 @dataclass
@@ -52,7 +50,7 @@ class Evidence:
 
     def __post_init__(self) -> None:
         self.views = [perceive(v.observation) for v in self.route]
-        if any(v.last_action and v.last_action.split()[0] not in CAMERA_ACTIONS for v in self.route):
+        if any(v.last_action is not None and not v.last_action.is_camera for v in self.route):
             # objects may have moved: a point cloud pooled over images would smear them, so each
             # object is measured in the image that showed it best
             best: dict[str, Percept] = {}
@@ -397,8 +395,6 @@ def height(ev: Evidence) -> AnswerReply:
 
 # -- containment ------------------------------------------------------------------------------
 
-_PUT_INSIDE = re.compile(r"put (\S+) inside (\S+)")
-
 
 def inner_width(box: Percept, cal: Calibration = CALIBRATION) -> float:
     """A box's narrower inner width: its outer width less two walls, the wall thickness measured
@@ -420,11 +416,11 @@ def containment(ev: Evidence) -> AnswerReply:
     boxes = [(o, ev.option(o)) for o in ev.question.option_texts]
     proven: set[str] = set()
     for view in ev.route:
-        m = _PUT_INSIDE.fullmatch(view.last_action or "")
-        if not m:
+        put = view.last_action
+        if put is None or put.kind is not Kind.PUT_INSIDE or put.obj is None or put.target is None:
             continue
         now = perceive(view.observation)
-        obj, box = now.get(m.group(1)), now.get(m.group(2))
+        obj, box = now.get(put.obj), now.get(put.target)
         if obj is not None and box is not None and float(obj.lo[2]) < float(box.hi[2]):
             proven |= {o for o, p in boxes if p is not None and p.name == box.name}
     if not refs or any(p is None for _, p in boxes):
@@ -456,8 +452,6 @@ def containment(ev: Evidence) -> AnswerReply:
 
 # -- sliding ----------------------------------------------------------------------------------
 
-_ON_SLOPE = re.compile(r"put (\S+) on slope")
-
 
 def _slope(ev: Evidence, percepts: Mapping[str, Percept], option_names: set[str]) -> Percept | None:
     """The slope in an image: a seen object the question names that no option names."""
@@ -478,11 +472,11 @@ def sliding(ev: Evidence) -> AnswerReply:
     option_names = {p.name for o in options for p in by_option(ev.seen, o)}
     tried: dict[str, tuple[bool, float]] = {}
     for view in ev.route:
-        m = _ON_SLOPE.fullmatch(view.last_action or "")
-        if not m:
+        put = view.last_action
+        if put is None or put.kind is not Kind.PUT_ON_SLOPE or put.obj is None:
             continue
         now = perceive(view.observation)
-        obj, ramp = now.get(m.group(1)), _slope(ev, now, option_names)
+        obj, ramp = now.get(put.obj), _slope(ev, now, option_names)
         if obj is None or ramp is None:
             continue
         option = next(

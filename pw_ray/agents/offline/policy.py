@@ -26,25 +26,31 @@ from pw_ray.agents.offline.occupancy import FREE, UNKNOWN, OccupancyMap, dilate
 from pw_ray.agents.offline.scene import by_option
 from pw_ray.agents.offline.verifier import route_map
 from pw_ray.agents.perception import merge, perceive
+from pw_ray.world.actions import Action, Kind
 from pw_ray.world.camera import CameraPose
 
 
-def predicted_pose(pose: CameraPose, action: str, cal: Calibration = CALIBRATION) -> CameraPose | None:
+def predicted_pose(pose: CameraPose, action: Action, cal: Calibration = CALIBRATION) -> CameraPose | None:
     """Where a camera action takes the camera (``None`` for other actions)."""
     step, turn = cal.move_step, cal.turn_step
     moves = {
-        "move_forward": pose.forward() * step,
-        "move_backward": -pose.forward() * step,
-        "move_left": pose.left() * step,
-        "move_right": -pose.left() * step,
-        "move_up": np.array([0.0, 0.0, step]),
-        "move_down": np.array([0.0, 0.0, -step]),
+        Kind.MOVE_FORWARD: pose.forward() * step,
+        Kind.MOVE_BACKWARD: -pose.forward() * step,
+        Kind.MOVE_LEFT: pose.left() * step,
+        Kind.MOVE_RIGHT: -pose.left() * step,
+        Kind.MOVE_UP: np.array([0.0, 0.0, step]),
+        Kind.MOVE_DOWN: np.array([0.0, 0.0, -step]),
     }
-    if action in moves:
-        return pose.moved(moves[action])
-    turns = {"turn_left": (turn, 0.0), "turn_right": (-turn, 0.0), "turn_up": (0.0, turn), "turn_down": (0.0, -turn)}
-    if action in turns:
-        return pose.turned(*turns[action])
+    if action.kind in moves:
+        return pose.moved(moves[action.kind])
+    turns = {
+        Kind.TURN_LEFT: (turn, 0.0),
+        Kind.TURN_RIGHT: (-turn, 0.0),
+        Kind.TURN_UP: (0.0, turn),
+        Kind.TURN_DOWN: (0.0, -turn),
+    }
+    if action.kind in turns:
+        return pose.turned(*turns[action.kind])
     return None
 
 
@@ -74,39 +80,47 @@ class OfflineActivePolicy:
         self.calibration = calibration
         self._answerer = OfflineAnswerer(calibration)
 
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
+    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
         return await asyncio.to_thread(self.act_sync, question, history, actions)
 
-    def act_sync(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> ActiveReply:
+    def act_sync(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
         reply = self._answerer.answer_sync(question, history)
         action, why = self._interaction(question, history, actions) or self._next_best_view(question, history, actions)
         return ActiveReply(
-            action=action, reasoning=f"{why}; {reply.reasoning}", answer=reply.answer, confidence=reply.confidence
+            action=action,
+            reasoning=f"{why}; {reply.reasoning}",
+            answer=reply.answer,
+            confidence=reply.confidence,
+            stop=action is None,
         )
 
     def _interaction(
-        self, question: Question, history: Sequence[View], actions: Sequence[str]
-    ) -> tuple[str, str] | None:
+        self, question: Question, history: Sequence[View], actions: Sequence[Action]
+    ) -> tuple[Action, str] | None:
         """For a question about what slides: put each option on the slope in turn (pick up, then place)."""
         if classify(question) is not QuestionKind.SLIDING:
             return None
-        onto = [a for a in actions if a.endswith(" on slope")]
+        onto = [a for a in actions if a.kind is Kind.PUT_ON_SLOPE]
         if onto:
             return onto[0], "trying it on the slope"
         done = {v.last_action for v in history}
         seen = merge(perceive(v.observation) for v in history)
         for option in question.option_texts:
             for p in by_option(seen, option):
-                if f"pick_up {p.name}" in actions and f"put {p.name} on slope" not in done:
-                    return f"pick_up {p.name}", f"picking up the {option} to try it on the slope"
+                pick = Action(Kind.PICK_UP, obj=p.name)
+                if pick in actions and Action(Kind.PUT_ON_SLOPE, obj=p.name) not in done:
+                    return pick, f"picking up the {option} to try it on the slope"
         return None
 
-    def _next_best_view(self, question: Question, history: Sequence[View], actions: Sequence[str]) -> tuple[str, str]:
+    def _next_best_view(
+        self, question: Question, history: Sequence[View], actions: Sequence[Action]
+    ) -> tuple[Action | None, str]:
+        """The camera action predicted to observe most of the question's region (``None``: stop)."""
         cam_actions = [
             a for a in actions if predicted_pose(history[-1].observation.camera, a, self.calibration) is not None
         ]
         if not cam_actions:
-            return "stop", "no camera action is possible"
+            return None, "no camera action is possible"
         last = history[-1].observation
         occupancy = route_map(question, history, self.calibration)
         if occupancy is None:
@@ -125,10 +139,10 @@ class OfflineActivePolicy:
         best = max(gains, default=0)
         if best > 0:
             action = fresh[gains.index(best)]
-            return action, f"{action} should observe {best} unknown voxels of the question's region"
+            return action, f"{action.name} should observe {best} unknown voxels of the question's region"
         centre = frontier_centre(occupancy)
         if centre is None:
-            return "stop", "the question's region is fully observed"
+            return None, "the question's region is fully observed"
         pool = fresh or cam_actions
         errors = []
         for a in pool:
@@ -136,4 +150,4 @@ class OfflineActivePolicy:
             assert pose is not None
             errors.append(_aim_error(pose, centre))
         action = pool[int(np.argmin(errors))]
-        return action, f"{action} faces the frontier of unobserved space"
+        return action, f"{action.name} faces the frontier of unobserved space"
