@@ -9,7 +9,7 @@ from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.tasks import TaskRecord
 from pw_ray.world.imaging import decode_image
 
-from ..search.fakes import FakeWorld, ScriptedAnswerer, ScriptedVerifier, agents
+from ..search.fakes import B, FakeWorld, L, R, ScriptedAnswerer, ScriptedVerifier, agents
 
 TASK = TaskRecord(
     id="q1", big_task="C", small_task="S", question="Which?", answer="pencil", options=["pencil", "straw"]
@@ -17,8 +17,8 @@ TASK = TaskRecord(
 
 
 def _solve(thumbnails: int):  # type: ignore[no-untyped-def]
-    # 'l' then 'r' returns to the parent's world, so the tree has pruned duplicates too
-    world = FakeWorld(lambda path: ["l", "r", "f"])
+    # L then R returns to the parent's world, so the tree has pruned duplicates too
+    world = FakeWorld(lambda path: [L, R, B])
     config = SearchConfig(max_steps=3, schedule=ScheduleConfig(kind="fixed", fixed_k=2), thumbnails=thumbnails)
     search = ParallelWorldSearch(config, agents(ScriptedVerifier(), ScriptedAnswerer([("unknown", 0.1)])))
     return asyncio.run(search.solve(TASK, world))
