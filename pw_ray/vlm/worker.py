@@ -9,19 +9,29 @@ limit outlives any one of them.
 has a timeout, a dead worker is replaced and its call retried on another worker (or on its
 replacement), and what reaches the caller is a :class:`~pw_ray.errors.PwRayError` naming the
 provider, the model and the reason in one line.
+
+The timeout measures the worker's own work, not the queue: time a call spends on the shared
+limiter (waiting for its grant, releasing it, pausing it) is the limiter's, whose queue may
+rightly be long when many clients share one rate limit, and which replacing the worker would not
+shorten. When a call outlasts its budget the pool asks the worker how long the call has been on
+the limiter; a worker that answers gets that time added, one that does not is replaced.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import contextvars
 import logging
 import re
+import time
 import uuid
+from collections.abc import Mapping
 from typing import Any
 
 from pw_ray.config import ProviderConfig
 from pw_ray.errors import PwRayError, VLMError, VLMWorkerError
+from pw_ray.vlm import retry
 from pw_ray.vlm.client import VLMClient
 from pw_ray.vlm.messages import Prompt, Reply
 from pw_ray.vlm.ratelimit import ClusterLimiter, Limits, actor_failures, detach_limiter, release_holder
@@ -46,13 +56,62 @@ def shared_limiters(
 
 
 def call_timeout_s(config: ProviderConfig) -> float:
-    """The longest a healthy worker may take for one call before it counts as failed.
+    """The longest a healthy worker may work on one call, its time on the limiter not counted.
 
-    Each of the ``max_retries + 1`` attempts may wait up to one rate-limit window for its grant
-    (the limiter frees a full window's requests within ``window_s``), up to the longest honoured
-    server delay before it, and up to ``timeout_s`` for the request itself.
+    Each of the ``max_retries + 1`` attempts may take up to ``timeout_s`` for the request, and
+    each retry waits before it up to the longer of the longest honoured server delay and the
+    longest backoff.
     """
-    return (config.max_retries + 1) * (config.window_s + config.max_server_delay_s + config.timeout_s)
+    delay = max(config.max_server_delay_s, retry.MAX_BACKOFF)
+    return (config.max_retries + 1) * config.timeout_s + config.max_retries * delay
+
+
+class _LimiterTime:
+    """Seconds one call has spent on the limiter, including a wait still going on."""
+
+    def __init__(self) -> None:
+        self.total = 0.0
+        self._since: list[float] = []
+
+    def now(self) -> float:
+        clock = time.monotonic()
+        return self.total + sum(clock - s for s in self._since)
+
+    @contextlib.asynccontextmanager
+    async def timing(self) -> Any:
+        start = time.monotonic()
+        self._since.append(start)
+        try:
+            yield
+        finally:
+            self._since.remove(start)
+            self.total += time.monotonic() - start
+
+
+#: The limiter time of the call the current task serves (each actor call is its own task).
+_CALL: contextvars.ContextVar[_LimiterTime | None] = contextvars.ContextVar("pw_ray_vlm_call", default=None)
+
+
+class _TimedLimiter:
+    """A limiter that books the time spent on it to the call being served."""
+
+    def __init__(self, limiter: ClusterLimiter) -> None:
+        self.limiter = limiter
+
+    def _ledger(self) -> _LimiterTime:
+        return _CALL.get() or _LimiterTime()
+
+    async def acquire(self, tokens: int) -> int:
+        async with self._ledger().timing():
+            return await self.limiter.acquire(tokens)
+
+    async def release(self, gid: int, used_tokens: int | None = None, headers: Mapping[str, str] | None = None) -> None:
+        async with self._ledger().timing():
+            await self.limiter.release(gid, used_tokens, headers)
+
+    async def pause(self, seconds: float) -> None:
+        async with self._ledger().timing():
+            await self.limiter.pause(seconds)
 
 
 class VLMWorker:
@@ -64,10 +123,30 @@ class VLMWorker:
 
     def __init__(self, config: ProviderConfig, models: list[str], user: str = "", holder: str = "") -> None:
         limiters = shared_limiters(config, models, user or uuid.uuid4().hex, holder or uuid.uuid4().hex)
-        self.client = VLMClient(config, limiters)
+        self.client = VLMClient(config, {m: _TimedLimiter(lim) for m, lim in limiters.items()})
+        self._calls: dict[str, _LimiterTime] = {}
 
-    async def complete(self, prompt: Prompt, model: str) -> Reply:
-        return await self.client.complete(prompt, model)
+    async def complete(self, prompt: Prompt, model: str, call: str = "") -> Reply:
+        """One call; ``call`` names it for :meth:`limiter_s`."""
+        ledger = _LimiterTime()
+        if call:
+            self._calls[call] = ledger
+        token = _CALL.set(ledger)
+        try:
+            return await self.client.complete(prompt, model)
+        finally:
+            _CALL.reset(token)
+            self._calls.pop(call, None)
+
+    async def limiter_s(self, call: str) -> float:
+        """Seconds call ``call`` has spent on the limiter so far (0 for a call not started or done)."""
+        ledger = self._calls.get(call)
+        return ledger.now() if ledger is not None else 0.0
+
+
+#: The workers' concurrency group for :meth:`VLMWorker.limiter_s`: it answers even while every
+#: slot of the default group holds a call waiting on the limiter.
+STATUS_GROUP = "status"
 
 
 def _spawn(config: ProviderConfig, models: list[str], user: str, holder: str = "") -> Any:
@@ -79,7 +158,9 @@ def _spawn(config: ProviderConfig, models: list[str], user: str, holder: str = "
     """
     import ray
 
-    options = ray.remote(VLMWorker).options(num_cpus=0, max_concurrency=256, max_restarts=0)
+    # Ray's type overloads omit concurrency_groups, which ray.remote takes (and .options refuses)
+    remote = ray.remote(concurrency_groups={STATUS_GROUP: 1})(VLMWorker)  # type: ignore[call-overload]
+    options = remote.options(num_cpus=0, max_concurrency=256, max_restarts=0)
     return options.remote(config, models, user, holder)
 
 
@@ -135,10 +216,10 @@ class VLMWorkerPool:
             index = self._next % len(self._workers)
             self._next += 1
             worker, generation = self._workers[index], self._generations[index]
-            ref = worker.complete.remote(prompt, model)
+            call = uuid.uuid4().hex
+            ref = worker.complete.remote(prompt, model, call)
             try:
-                reply: Reply = await asyncio.wait_for(asyncio.wrap_future(ref.future()), self.timeout_s)
-                return reply
+                return await self._reply(worker, ref, call)
             except asyncio.CancelledError:
                 # a call the search gave up (a discarded speculative step) stops in the worker too,
                 # rather than going on to reach the provider and be billed unaccounted
@@ -158,6 +239,27 @@ class VLMWorkerPool:
         raise VLMWorkerError(
             f"{where}: every VLM worker tried for this call failed ({attempts} attempts; last: {reason})"
         )
+
+    async def _reply(self, worker: Any, ref: Any, call: str) -> Reply:
+        """The call's reply; :class:`asyncio.TimeoutError` once its time off the limiter passes
+        :attr:`timeout_s`, or when the worker cannot say within that time how long the call has
+        been on the limiter (a wedged worker)."""
+        loop = asyncio.get_running_loop()
+        future = asyncio.wrap_future(ref.future())
+        start, working = loop.time(), 0.0
+        try:
+            while True:
+                done, _ = await asyncio.wait({future}, timeout=self.timeout_s - working)
+                if done:
+                    reply: Reply = future.result()
+                    return reply
+                asked = worker.limiter_s.options(concurrency_group=STATUS_GROUP).remote(call)
+                on_limiter = float(await asyncio.wait_for(asyncio.wrap_future(asked.future()), self.timeout_s))
+                working = loop.time() - start - on_limiter
+                if working >= self.timeout_s and not future.done():
+                    raise asyncio.TimeoutError
+        finally:
+            future.cancel()
 
     def _replace(self, index: int, generation: int, exc: BaseException) -> None:
         if index >= len(self._workers) or self._generations[index] != generation:

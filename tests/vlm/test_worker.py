@@ -14,7 +14,7 @@ import pytest
 
 from pw_ray import ParallelWorld, load_tasks
 from pw_ray.config import ProviderConfig, WorldConfig
-from pw_ray.errors import PwRayError, VLMRequestError, VLMWorkerError
+from pw_ray.errors import PwRayError, VLMRequestError
 from pw_ray.vlm.messages import Prompt
 from pw_ray.vlm.presets import load_preset
 from pw_ray.vlm.ratelimit import existing_limiter, limiter_actor
@@ -135,23 +135,44 @@ def test_a_worker_killed_mid_run(ray_cluster: object, workers: int) -> None:
             pool.close()
 
 
-def test_every_call_has_a_timeout(ray_cluster: object) -> None:
+def test_a_wedged_worker_is_replaced(ray_cluster: object) -> None:
+    import os
+    import signal
+
     import ray
 
     with LoopbackServer() as server:
-        # call timeout (max_retries + 1) x (window_s + max_server_delay_s + timeout_s) = 0.6 s
-        cfg = provider(server, "hung", window_s=0.2, timeout_s=0.4, max_server_delay_s=0.0, max_retries=0)
-        limiter = limiter_actor("hung", "m", limits_of(cfg))
-        ray.get(limiter.pause.remote(3600.0))  # a limiter that never grants
+        # call timeout (max_retries + 1) x timeout_s = 1 s, limiter time not counted
+        pool = VLMWorkerPool(provider(server, "wedged", timeout_s=1.0, max_retries=0), ["m"], 2)
+        try:
+            pids = [ray.get(w.__ray_call__.remote(lambda _: os.getpid()), timeout=60) for w in pool.handles]
+            os.kill(pids[0], signal.SIGSTOP)  # alive to Ray, answering nothing: the first call's worker
+            replies = asyncio.run(gather_calls(pool, 1))
+            assert replies[0].text  # answered by the other worker
+            assert pool.replaced == 1 and len(server.arrivals) == 1
+        finally:
+            pool.close()  # kills the stopped worker too
+    assert existing_limiter("wedged", "m") is None
+
+
+def test_a_slow_limiter_is_not_a_failed_worker(ray_cluster: object) -> None:
+    import ray
+
+    with LoopbackServer() as server:
+        # the call may take 0.5 s of its own; the limiter holds it 2 s (a 429's named delay)
+        cfg = provider(server, "slow-limiter", window_s=0.2, timeout_s=0.5, max_server_delay_s=0.0, max_retries=0)
         pool = VLMWorkerPool(cfg, ["m"], 1)
         try:
-            ray.get(pool.handles[0].__ray_ready__.remote())  # started: the timeout is the call's
-            with pytest.raises(VLMWorkerError, match=r"^provider 'hung' model 'm': .*last: timed out"):
-                asyncio.run(gather_calls(pool, 1))
-            assert pool.replaced == 2  # the worker, then its replacement, counted as failed
+            ray.get(pool.handles[0].__ray_ready__.remote(), timeout=60)
+            limiter = limiter_actor("slow-limiter", "m", limits_of(cfg))
+            ray.get(limiter.pause.remote(2.0), timeout=30)
+            replies = asyncio.run(gather_calls(pool, 2))
+            assert all(r.text for r in replies)
+            assert all(r.limiter_wait_s > 1.0 for r in replies)  # they did wait for the limiter
+            assert pool.replaced == 0 and len(server.arrivals) == 2
         finally:
             pool.close()
-    assert existing_limiter("hung", "m") is None
+    assert existing_limiter("slow-limiter", "m") is None
 
 
 def test_closing_one_of_two_clients_sharing_a_provider(ray_cluster: object) -> None:
