@@ -4,6 +4,7 @@ coroutine from synchronous code whether or not an event loop is already running 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import threading
 from collections.abc import Coroutine, Iterable
 from typing import Any, TypeVar
@@ -20,23 +21,47 @@ def run_sync(coro: Coroutine[Any, Any, T]) -> T:
 
     Without a running event loop this is ``asyncio.run``. Inside one (a Jupyter cell, an async
     application) that loop cannot be blocked into running it, so the coroutine runs on a private
-    loop in a helper thread while the caller waits.
+    loop in a helper thread while the caller waits. An interrupt of the wait (Jupyter's
+    "interrupt kernel" raises KeyboardInterrupt in the caller's thread) cancels the coroutine and
+    waits for its cleanup, as ``asyncio.run`` does, so no work goes on behind the caller's back;
+    a second interrupt stops waiting for the cleanup.
     """
     try:
         asyncio.get_running_loop()
     except RuntimeError:
         return asyncio.run(coro)
     box: dict[str, Any] = {}
+    started, finished = threading.Event(), threading.Event()
+
+    async def tracked() -> T:
+        box["loop"], box["task"] = asyncio.get_running_loop(), asyncio.current_task()
+        started.set()
+        return await coro
 
     def main() -> None:
         try:
-            box["result"] = asyncio.run(coro)
+            box["result"] = asyncio.run(tracked())
         except BaseException as exc:  # handed to the caller's thread below
             box["error"] = exc
+        finally:
+            started.set()  # also when the loop failed to start
+            finished.set()
 
+    # Events, not Thread.join: Python 3.11's join, interrupted, marks a running thread stopped
+    # (bpo-45274's fix), so a second join would not wait for the cleanup
     thread = threading.Thread(target=main, name="pw-ray-solve", daemon=True)
-    thread.start()
-    thread.join()
+    try:
+        thread.start()
+        finished.wait()
+    except BaseException as exc:
+        if not (isinstance(exc, RuntimeError) and not thread.is_alive()):  # else it never started
+            started.wait()
+            loop = box.get("loop")
+            if loop is not None:
+                with contextlib.suppress(RuntimeError):  # the loop closed meanwhile: nothing to cancel
+                    loop.call_soon_threadsafe(box["task"].cancel)
+            finished.wait()
+        raise
     if "error" in box:
         raise box["error"]
     result: T = box["result"]

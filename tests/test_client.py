@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import asyncio
+import signal
+import threading
+import time
+from collections.abc import Callable, Coroutine
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from pw_ray import ParallelWorld, RunConfig, load_tasks
+from pw_ray._calls import run_sync
 from pw_ray.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -121,3 +128,69 @@ def test_progress_says_how_deep_a_solve_got() -> None:
     result = asyncio.run(pw.solve_async(task, "parallelworld", progress=searched))
     assert passive.step == 0  # the start view only
     assert searched.step == result.stats.steps >= 1
+
+
+def _interrupt_main_when(ready: Callable[[], bool]) -> threading.Thread:
+    """Jupyter's "interrupt kernel": SIGINT to the main thread, once ``ready()`` holds."""
+
+    def send() -> None:
+        deadline = time.monotonic() + 120
+        while not ready() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        signal.pthread_kill(threading.main_thread().ident or 0, signal.SIGINT)
+
+    sender = threading.Thread(target=send, daemon=True)
+    sender.start()
+    return sender
+
+
+def _in_a_notebook_loop(cell: Callable[[], Coroutine[Any, Any, None]]) -> None:
+    # a plain loop, as ipykernel's: asyncio.run would turn SIGINT into a cancellation itself
+    loop = asyncio.new_event_loop()
+    try:
+        loop.run_until_complete(cell())
+    finally:
+        loop.close()
+
+
+def test_an_interrupt_cancels_the_coroutine_on_the_helper_thread() -> None:
+    started, cancelled = threading.Event(), threading.Event()
+
+    async def work() -> None:
+        started.set()
+        try:
+            await asyncio.sleep(120)
+        except asyncio.CancelledError:
+            cancelled.set()
+            raise
+
+    async def cell() -> None:
+        sender = _interrupt_main_when(started.is_set)
+        with pytest.raises(KeyboardInterrupt):
+            run_sync(work())
+        sender.join()
+
+    _in_a_notebook_loop(cell)
+    assert cancelled.is_set()  # cancelled, and its cleanup done, before the interrupt reached us
+    assert not any(t.name == "pw-ray-solve" for t in threading.enumerate())
+
+
+def test_interrupting_solve_in_a_notebook_stops_the_search() -> None:
+    from pw_ray.client import SolveProgress
+
+    task = load_tasks("builtin:mini").by_id("contact-001")
+    search = {"max_steps": 6, "speculate": False, "gamma": 1.0}  # gamma 1: no early stop
+    pw = ParallelWorld(
+        RunConfig(pool={"backend": "local"}, search=search, world={"render": {"width": 96, "height": 72}})
+    )  # type: ignore[arg-type]
+    progress = SolveProgress()
+
+    async def cell() -> None:
+        sender = _interrupt_main_when(lambda: (progress.step or 0) >= 1)
+        with pytest.raises(KeyboardInterrupt):
+            pw.solve(task, progress=progress)
+        sender.join()
+
+    _in_a_notebook_loop(cell)
+    assert not any(t.name == "pw-ray-solve" for t in threading.enumerate())  # nothing runs on
+    assert 1 <= (progress.step or 0) < 6
