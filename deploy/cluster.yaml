@@ -19,7 +19,7 @@ available_node_types:
     resources: {}
 head_node_type: head
 setup_commands:
-  - sudo apt-get update -qq && sudo apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri
+  - sudo apt-get update -qq && sudo apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri libgl1
   - pip install -q "pw_ray @ git+https://example.invalid/your-org/pw_ray.git"   # or copy the wheel
   - echo 'export MUJOCO_GL=egl LP_NUM_THREADS=1 RAY_AUTH_MODE=token' >> ~/.bashrc
 head_start_ray_commands:

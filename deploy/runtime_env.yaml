@@ -5,7 +5,7 @@
 # `pip` installs its dependencies into the job's environment on each node (Ray itself comes from
 # the node). The list is pyproject.toml's dependencies without ray (tests/test_deploy.py keeps
 # them equal). Nodes built from the Dockerfile already have all of it: drop `pip` there.
-# The nodes still need Mesa's EGL (libegl1 libegl-mesa0 libgl1-mesa-dri) for headless rendering.
+# The nodes still need Mesa's EGL (libegl1 libegl-mesa0 libgl1-mesa-dri libgl1) for headless rendering.
 pip:
   - mujoco>=3.3
   - numpy>=1.26

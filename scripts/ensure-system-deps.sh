@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # System packages the project needs, installed only when missing (Debian/Ubuntu apt):
-# - Mesa's EGL (CPU renderer) for headless MuJoCo rendering;
+# - Mesa's EGL (CPU renderer) for headless MuJoCo rendering, and libGL, which PyOpenGL loads even
+#   on its EGL platform (importing mujoco with MUJOCO_GL=egl fails without it);
 # - with --test: Chromium and its WebDriver, which the report tests use to render the HTML report
 #   in a real headless browser (tests/bench/test_report_browser.py; required when CI=true).
 set -euo pipefail
@@ -8,8 +9,9 @@ want_browser=0
 [ "${1:-}" = "--test" ] && want_browser=1
 
 packages=()
-if ! { ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1' && ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa.so.0'; }; then
-  packages+=(libegl1 libegl-mesa0 libgl1-mesa-dri)
+if ! { ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1' && ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa.so.0' \
+       && ldconfig -p 2>/dev/null | grep -q 'libGL.so.1'; }; then
+  packages+=(libegl1 libegl-mesa0 libgl1-mesa-dri libgl1)
 fi
 if [ "$want_browser" = 1 ] && ! command -v chromium >/dev/null 2>&1; then
   packages+=(chromium)
