@@ -60,3 +60,50 @@ def test_predicted_poses_follow_the_documented_steps() -> None:
     looked = predicted_pose(pose, "turn_down")
     assert looked is not None and looked.pitch == -15.0
     assert predicted_pose(pose, "pick_up cube") is None
+
+
+#: The tutorial's scene (docs/tasks.md): a 30 cm crate on a plane floor, a mug hidden behind it,
+#: a can beside it, seen from a camera 0.5 m up; the floor is seen for metres beyond them.
+FLOOR_SCENE = """
+<mujoco model="floor">
+  <worldbody>
+    <light pos="0 0 3" dir="0 0 -1" directional="true"/>
+    <geom name="floor" type="plane" size="3 3 .1" rgba=".8 .8 .8 1"/>
+    <body name="crate" pos="0.5 0 0.15"><geom type="box" size=".04 .15 .15" rgba=".5 .35 .2 1"/></body>
+    <body name="mug" pos="0.7 0.05 0.05"><freejoint/><geom type="cylinder" size=".04 .05" rgba=".9 .2 .2 1"/></body>
+    <body name="can" pos="0.2 -0.3 0.06"><freejoint/><geom type="cylinder" size=".03 .06" rgba=".2 .4 .9 1"/></body>
+  </worldbody>
+</mujoco>
+"""
+FLOOR_REGISTRY = [
+    {"name": "crate", "category": "crate"},
+    {"name": "mug", "category": "mug", "graspable": True},
+    {"name": "can", "category": "can", "graspable": True},
+]
+
+
+def test_a_floor_counts_only_where_something_can_stand_unseen() -> None:
+    from pw_ray import Simulator
+    from pw_ray.agents import View
+    from pw_ray.agents.offline.scene import region, support_of, surface
+    from pw_ray.agents.perception import merge, perceive
+    from tests.agents.scenes import DEFAULT, question
+
+    camera = CameraPose(pos=(-0.6, 0.0, 0.5), yaw=0.0, pitch=-15.0)
+    with Simulator.for_scene(FLOOR_SCENE, FLOOR_REGISTRY, config=DEFAULT, start_camera=camera) as sim:
+        route = [View((), sim.reset().observation)]
+    q = question("What is hidden behind the crate: a mug or a can?", ["mug", "can"])
+    seen = merge(perceive(v.observation) for v in route)
+    assert set(seen) == {"crate", "can"}  # the mug is hidden
+    box = region(q, route, seen)
+    under = support_of(seen["can"], route, seen)
+    assert box is not None and under is not None and under.name == ""  # it stands on the floor
+    floor = surface(under.level, "", route, seen)  # the floor as far as it is seen
+    # the floor is seen to beyond 2.5 m, but the crate's shadow from the camera ends where a line
+    # of sight over its top edge (0.3 m, at most 0.55 m from the origin, one voxel around it)
+    # reaches the floor
+    far = -0.6 + (0.55 + 0.02 + 0.6) * 0.5 / (0.5 - 0.32)
+    assert floor.hi[0] > 2.5 and box.hi[0] <= far
+    assert Grid.of(box, 0.02).size < Grid.of(Region((*floor.lo, -0.02), (*floor.hi, 0.32)), 0.02).size / 3
+    # and the hidden mug's place is in the region
+    assert any(lo[0] <= 0.7 <= hi[0] and lo[1] <= 0.05 <= hi[1] and lo[2] <= 0.02 <= hi[2] for lo, hi in box.parts)

@@ -5,7 +5,8 @@ of each visible object (its category, display name and colour), never from the s
 The *region* of a question is where its evidence can be: the relevant objects, and the surfaces
 they stand on (a registered table or an unregistered floor alike, found from depth) up to the
 height of the tallest thing standing there; anything an occluder hides on a surface is no taller
-than the occluder, or it would show.
+than the occluder, or it would show. On an unregistered surface, which nothing but the seen
+extent bounds, only the parts where something can stand unseen count (:func:`hideouts`).
 """
 
 from __future__ import annotations
@@ -189,6 +190,42 @@ def top_surface(p: Percept, seen: Mapping[str, Percept], cal: Calibration = CALI
     return s if standing_on(s, seen, cal) else None
 
 
+def hideouts(
+    s: Surface, route: Sequence[View], seen: Mapping[str, Percept], cal: Calibration = CALIBRATION
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Where on an unregistered surface (a floor) something can stand unseen: the layer above it
+    under the objects standing there and in their shadows, as boxes.
+
+    A floor has no object to bound it, only what was seen of it, which from a low camera runs to
+    the horizon; but the seen floor itself hides nothing. A point of the layer is hidden from a
+    camera only if its line of sight passes through something, and the first thing a line of
+    sight meets is a surface that camera sees: an object standing there. So the point lies
+    between that object (its box, one voxel wider) and the object's projection from the camera
+    onto the surface's level; that holds for what a hidden object hides in turn, which lies in
+    the same cone. Where a camera is not above an object's top, its shadow has no end and the
+    seen extent bounds it."""
+    v, layer = cal.voxel, cal.smallest_object
+    cameras = [np.asarray(view.observation.camera.pos, dtype=float) for view in route]
+    boxes = []
+    for p in standing_on(s, seen, cal):
+        lo, hi = p.lo - v, p.hi + v
+        corners = np.array(
+            [[x, y, max(z, s.level)] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+        )
+        reach = [corners[:, :2]]
+        for c in cameras:
+            if c[2] <= corners[:, 2].max():  # a line of sight over the top never comes down
+                reach = [np.array([s.lo, s.hi])]
+                break
+            t = (c[2] - s.level) / (c[2] - corners[:, 2])
+            reach.append((c + (corners - c) * t[:, None])[:, :2])
+        xy = np.concatenate(reach)
+        a, b = np.maximum(xy.min(axis=0), s.lo), np.minimum(xy.max(axis=0), s.hi)
+        if np.all(a < b):
+            boxes.append((np.array([*a, s.level - v]), np.array([*b, s.level + layer])))
+    return boxes
+
+
 @dataclass(frozen=True)
 class Region:
     """Where the question's evidence can be: a union of axis-aligned boxes (metres)."""
@@ -229,7 +266,10 @@ def region(
             if under is not None:
                 surfaces.append(under)
         for s in surfaces:
-            boxes.append((np.array([*s.lo, s.level - cal.voxel]), np.array([*s.hi, s.level + layer])))
+            if s.name:  # a registered surface is bounded by its object
+                boxes.append((np.array([*s.lo, s.level - cal.voxel]), np.array([*s.hi, s.level + layer])))
+            else:
+                boxes.extend(hideouts(s, route, seen, cal))
     if not boxes:
         return None
     lo = np.min([b[0] for b in boxes], axis=0)
