@@ -16,6 +16,9 @@
 # intercepting proxy gives its CA bundle (e.g. the host's /etc/ssl/certs/ca-certificates.crt);
 # it is copied into the base and pip trusts it (PIP_CERT). The official base has no such setting.
 #
+# PW_RAY_SMOKE=1 then runs the offline smoke in the image: one builtin:mini question, Passive and
+# ParallelWorld, with the offline agents on a Ray cluster inside the container.
+#
 # PW_RAY_BUILD_NETWORK=host builds with the host's network (for a sandbox whose bridge network
 # cannot reach the package index; pip install needs PyPI or a mirror of it).
 set -euo pipefail
@@ -60,3 +63,8 @@ if [ -n "${PW_RAY_BUILD_NETWORK:-}" ]; then
 fi
 echo "Building $tag FROM $base..."
 docker build "${build_args[@]}" -t "$tag" "$root"
+if [ "${PW_RAY_SMOKE:-}" = 1 ]; then
+  # shared memory for Ray's object store (Docker's default of 64 MB makes Ray fall back to disk)
+  docker run --rm --shm-size=2g "$tag" pw-ray bench --config configs/bench/mini.yaml --out /tmp/smoke \
+    --limit 1 --variants Passive,ParallelWorld
+fi
