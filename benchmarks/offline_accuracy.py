@@ -6,7 +6,8 @@ with n; the paired wins and losses of ParallelWorld (schedule) against Active an
 with an exact two-sided sign-test (McNemar) p-value; mean renders, agent calls and seconds per
 question; and the goals of issue 10 as PASS / FAIL lines. --json writes every row.
 
-    python benchmarks/offline_accuracy.py [--suite builtin] [--limit N] [--json results.json]
+    python benchmarks/offline_accuracy.py [--suite builtin] [--subcategories cabinet ...] [--limit N]
+        [--variants Active "PW schedule" ...] [--json results.json]
 """
 
 from __future__ import annotations
@@ -54,15 +55,30 @@ def agent_calls(r: SolveResult) -> int:
     return s.verifier_calls + s.answer_calls + s.policy_calls
 
 
+def _subcategory_selected(task: Any, names: list[str]) -> bool:
+    meta = task.metadata if isinstance(task.metadata, dict) else {}
+    return task.small_task in names or meta.get("generator") in names
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--suite", default="builtin", help="a task source for pw_ray.load_tasks (default: builtin)")
+    parser.add_argument(
+        "--subcategories",
+        nargs="*",
+        default=None,
+        help="only these subcategories: a record's small_task, or a built-in generator's slug (e.g. cabinet)",
+    )
     parser.add_argument("--limit", type=int, default=None, help="only the first N questions of every subcategory")
     parser.add_argument("--variants", nargs="*", default=list(VARIANTS), choices=list(VARIANTS))
     parser.add_argument("--concurrency", type=int, default=4)
     parser.add_argument("--json", help="also write every row as JSON here")
     args = parser.parse_args()
-    tasks = pw_ray.load_tasks(args.suite)
+    tasks = list(pw_ray.load_tasks(args.suite))
+    if args.subcategories is not None:
+        tasks = [t for t in tasks if _subcategory_selected(t, args.subcategories)]
+        if not tasks:
+            parser.error(f"no question of {args.suite} is in the subcategories {args.subcategories}")
     if args.limit is not None:
         per: dict[str, int] = defaultdict(int)
         kept = []

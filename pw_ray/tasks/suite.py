@@ -822,6 +822,143 @@ def _container_contents(rng: np.random.Generator, index: int) -> dict[str, objec
     }
 
 
+# -- the lookahead tier: where the one-step-best action is the wrong one -----------------------
+#
+# A one-step explorer has to judge an action before taking it, from the map it has: space it has
+# not seen is unknown, and an unseen wall cannot be told from an opening. A search that renders
+# the candidate steps in simulation sees what each step really shows before it commits.
+
+#: A cabinet: a static box with a top, open on one side only (+y or -y), 20 cm square and 16 cm
+#: tall outside. From the start pose (x = -0.9, y = 0, 14 cm above its top) the camera sees the
+#: closed front (-x) and the top; both side planes lie on either side of the camera's y, so no
+#: straight sight line from there enters the side opening. What is inside shows only from well
+#: out to the open side (the witness: 0.75 m sideways, level with the cabinet, facing it), and
+#: from the start the unseen closed side and the unseen open one look the same.
+CABINET_HALF, CABINET_HEIGHT, CABINET_WALL = 0.1, 0.16, 0.008
+
+
+def _cabinet(name: str, x: float, y: float, open_side: int, rgba: str) -> str:
+    """A static cabinet standing on the table at (x, y), open towards ``open_side`` * y."""
+    h, w, z = CABINET_HALF, CABINET_WALL, CABINET_HEIGHT / 2
+    walls = [
+        f'<geom type="box" size="{h} {h} {w}" pos="0 0 {2 * z - w}" rgba="{rgba}"/>',  # top
+        f'<geom type="box" size="{w} {h} {z - w}" pos="{h - w} 0 {z - w}" rgba="{rgba}"/>',  # back
+        f'<geom type="box" size="{w} {h} {z - w}" pos="{-h + w} 0 {z - w}" rgba="{rgba}"/>',  # front
+        # the closed side: the one away from the opening
+        f'<geom type="box" size="{h - 2 * w} {w} {z - w}" pos="0 {-open_side * (h - w)} {z - w}" rgba="{rgba}"/>',
+    ]
+    return f'<body name="{name}" pos="{x:.4f} {y:.4f} {TABLE_TOP}">{"".join(walls)}</body>'
+
+
+def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """An object inside a cabinet open on one side only; one object of each of the three
+    options' shapes stands in plain view (a forced guess is right a third of the time)."""
+    target, *others = (str(s) for s in rng.choice(SHAPES, size=3, replace=False))
+    cab_colour, *colours = (str(c) for c in rng.choice(list(COLOURS), size=5, replace=False))
+    open_side = 1 if index % 2 == 0 else -1  # each side equally often: no side is a safe guess
+    size = float(rng.uniform(0.022, 0.026))
+    cab = (float(rng.uniform(0.12, 0.2)), float(rng.uniform(-0.04, 0.04)))
+    front = _front_slots(rng, 3)
+    things = [(target, colours[0], cab), (target, colours[1], front[0])]
+    things += [(shape, colour, spot) for shape, colour, spot in zip(others, colours[2:], front[1:], strict=True)]
+    parts = [table(), _cabinet("cabinet", *cab, open_side, COLOURS[cab_colour])]
+    objects: list[dict[str, object]] = [
+        {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
+        TABLE_OBJECT,
+    ]
+    names = [""] * len(things)
+    for slot, i in enumerate(rng.permutation(len(things))):
+        shape, colour, (x, y) = things[int(i)]
+        names[int(i)] = f"obj_{slot}"
+        parts.append(_body(f"obj_{slot}", shape, size, COLOURS[colour], x, y))
+        objects.append(
+            {"name": f"obj_{slot}", "category": shape, "display_name": f"{colour} {shape}", "graspable": True}
+        )
+    options = [target, *others]
+    rng.shuffle(options)
+    route = _route((cab[0], cab[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
+    sideways = ("move_left", "move_right")
+    return {
+        "question": f"What is inside the {cab_colour} cabinet: a {options[0]}, a {options[1]} or a {options[2]}?",
+        "answer": target,
+        "answer_type": "choice",
+        "options": options,
+        "mujoco": {
+            "mjcf": mjcf_document(f"cabinet_{index}", "", "".join(parts)),
+            "objects": objects,
+            "actions": ["camera"],
+            "targets": [names[0], "cabinet"],
+        },
+        "witness": Witness(
+            deciding=(names[0],),
+            hidden=(names[0],),
+            # sideways first: going forward first would pass just above the cabinet
+            route=tuple(a for a in route if a in sideways) + tuple(a for a in route if a not in sideways),
+            in_view=(*names[1:], "cabinet"),
+        ),
+    }
+
+
+#: Three cabinets in a row along the line of sight, 10 cm apart: from the start only the front
+#: one's front and the tops show. Seen from well out to one side (0.75 m), level with the row,
+#: every cabinet open to that side shows inside in one view; none open to the other does.
+CABINET_ROW_X = (-0.25, 0.05, 0.35)
+
+
+def _cabinet_contents(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """Which of three cabinets in a row, each open on one side only (drawn independently), holds a
+    named object; the others hold look-alikes (same shape, other colours), and an object of the
+    named colour but another shape stands in plain view."""
+    shape, other_shape = (str(s) for s in rng.choice(["cube", "cylinder", "ball"], size=2, replace=False))
+    cab_colours = [str(c) for c in rng.choice(list(COLOURS), size=3, replace=False)]
+    colour, *decoy_colours = (str(c) for c in rng.choice(list(COLOURS), size=3, replace=False))
+    holder = int(rng.integers(0, 3))
+    sides = [1 if bit else -1 for bit in rng.integers(0, 2, size=3)]
+    size = float(rng.uniform(0.022, 0.026))
+    dx, dy = (float(v) for v in rng.uniform(-0.02, 0.02, size=2))
+    spots = [(x + dx, dy) for x in CABINET_ROW_X]
+    inside = [colour if k == holder else decoy_colours[k - (k > holder)] for k in range(3)]
+    things = [(shape, inside[k], spots[k]) for k in range(3)]
+    things.append((other_shape, colour, (-0.45, float(rng.choice([-1, 1]) * rng.uniform(0.15, 0.3)))))
+    parts = [table()]
+    objects: list[dict[str, object]] = [TABLE_OBJECT]
+    for k, cc in enumerate(cab_colours):
+        parts.append(_cabinet(f"cabinet_{k}", *spots[k], sides[k], COLOURS[cc]))
+        objects.append(
+            {"name": f"cabinet_{k}", "category": "cabinet", "display_name": f"{cc} cabinet", "container": True}
+        )
+    names = [""] * len(things)
+    for slot, i in enumerate(rng.permutation(len(things))):
+        s, c, (x, y) = things[int(i)]
+        names[int(i)] = f"obj_{slot}"
+        parts.append(_body(f"obj_{slot}", s, size, COLOURS[c], x, y))
+        objects.append({"name": f"obj_{slot}", "category": s, "display_name": f"{c} {s}", "graspable": True})
+    options = [f"{cc} cabinet" for cc in cab_colours]
+    at = spots[holder]
+    forward = round((at[0] - START_POS[0]) / MOVE_STEP)
+    route = _route((at[0], at[1], TABLE_TOP + 0.03), forward=forward, left=3 * sides[holder])
+    sideways = ("move_left", "move_right")
+    return {
+        "question": f"Which cabinet holds the {colour} {shape}: the {options[0]}, the {options[1]} or the {options[2]}?",
+        "answer": options[holder],
+        "answer_type": "choice",
+        "options": options,
+        "mujoco": {
+            "mjcf": mjcf_document(f"cabinet_contents_{index}", "", "".join(parts)),
+            "objects": objects,
+            "actions": ["camera"],
+            "targets": [names[holder], f"cabinet_{holder}"],
+        },
+        "witness": Witness(
+            deciding=(names[holder],),
+            hidden=tuple(names[:3]),
+            # sideways first: going forward first would pass just above the cabinets
+            route=tuple(a for a in route if a in sideways) + tuple(a for a in route if a not in sideways),
+            in_view=(names[3], "cabinet_0", "cabinet_1", "cabinet_2"),
+        ),
+    }
+
+
 GENERATORS: tuple[Generator, ...] = (
     Generator("occlusion", "Perceptual Grounding", "Partial Occlusion", "occlusion", _partial_occlusion),
     Generator("counting", "Enumerative Perception", "Counting w Occlusion", "counting", _counting_with_occlusion),
@@ -854,6 +991,17 @@ GENERATORS: tuple[Generator, ...] = (
         "attribute", "Perceptual Grounding", "Attribute Recognition", "attribute", _attribute_recognition, "hard"
     ),
     Generator("contents", "Physical Structure", "Container Contents", "storage", _container_contents, "hard"),
+    Generator(
+        "cabinet", "Perceptual Grounding", "Occlusion in Side-Open Cabinets", "occlusion", _cabinet_occlusion, "hard"
+    ),
+    Generator(
+        "cabinet_row",
+        "Physical Structure",
+        "Contents of Side-Open Cabinets",
+        "storage",
+        _cabinet_contents,
+        "hard",
+    ),
 )
 
 

@@ -60,7 +60,7 @@ def test_sizes_and_mini_subset() -> None:
     assert {t.metadata["tier"] for t in FULL} == {"standard", "hard"}
     tiers = [load_tasks(f"builtin:{tier}") for tier in ("standard", "hard")]
     assert [t.id for t in tiers[0]] + [t.id for t in tiers[1]] == [t.id for t in FULL]
-    assert {t.metadata["tier"] for t in tiers[1]} == {"hard"} and len(tiers[1]) == 5 * INSTANCES_PER_SUBCATEGORY
+    assert {t.metadata["tier"] for t in tiers[1]} == {"hard"} and len(tiers[1]) == len([g for g in GENERATORS if g.tier == "hard"]) * INSTANCES_PER_SUBCATEGORY
     with pytest.raises(TaskError, match="builtin:huge"):
         load_tasks("builtin:huge")
 
@@ -349,9 +349,12 @@ def _truth_taller(w: World) -> object:
     return w.display(max(("column_0", "column_1"), key=lambda n: float(w.aabb(n)[1][2])))
 
 
-def _truth_in_box(w: World) -> object:
-    (inside,) = [n for n in w.movables() if w.inside(n, "box")]
-    return w.category(inside)
+def _truth_in(container: str) -> Callable[[World], object]:
+    def truth(w: World) -> object:
+        (inside,) = [n for n in w.movables() if w.inside(n, container)]
+        return w.category(inside)
+
+    return truth
 
 
 def _truth_colour_behind(w: World) -> object:
@@ -377,11 +380,13 @@ TRUTH: dict[str, Callable[[World], object]] = {
     "stacking": _truth_stacking,
     "distance": lambda w: w.display(str(_truth_distance(w))),
     "size": _truth_taller,
-    "container_view": _truth_in_box,
+    "container_view": _truth_in("box"),
     "counting_split": _truth_count,
     "contact_heights": _truth_contact,
     "attribute": _truth_colour_behind,
     "contents": _truth_holder,
+    "cabinet": _truth_in("cabinet"),
+    "cabinet_row": _truth_holder,
 }
 """How each subcategory's answer is measured in the settled world. Inclined Plane's answer is
 dynamics: :func:`test_only_the_answer_block_slides_down_the_ramp` tries it in the simulator."""
