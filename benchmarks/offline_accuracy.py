@@ -154,6 +154,11 @@ def report(tasks: list[Any], subs: list[str], names: list[str], results: dict[st
             p = sign_test(wins, losses)
             print(f"  {other:30s} {wins:5d} {losses:7d} {ties:5d}  {p:.4f}")
             if other == "Active":
+                for sub in subs:
+                    sub_pairs = [pairs[i] for i in by_sub[sub]]
+                    w = sum(correct(a) and not correct(b) for a, b in sub_pairs)
+                    lo = sum(correct(b) and not correct(a) for a, b in sub_pairs)
+                    print(f"    {sub:28s} {w:5d} {lo:7d} {len(sub_pairs) - w - lo:5d}  {sign_test(w, lo):.4f}")
                 goals.append(
                     (f"PW schedule above Active overall with p < 0.05 (p = {p:.4f})", wins > losses and p < 0.05)
                 )

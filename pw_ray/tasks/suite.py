@@ -831,9 +831,10 @@ def _container_contents(rng: np.random.Generator, index: int) -> dict[str, objec
 #: A cabinet: a static box with a top, open on one side only (+y or -y), 20 cm square and 16 cm
 #: tall outside. From the start pose (x = -0.9, y = 0, 14 cm above its top) the camera sees the
 #: closed front (-x) and the top; both side planes lie on either side of the camera's y, so no
-#: straight sight line from there enters the side opening. What is inside shows only from well
-#: out to the open side (the witness: 0.75 m sideways, level with the cabinet, facing it), and
-#: from the start the unseen closed side and the unseen open one look the same.
+#: straight sight line from there enters the side opening. What is inside shows only through
+#: the opening, from a pose out past the open side's plane and level with the cabinet (the
+#: witness goes 0.75 m sideways and faces it), and from the start the unseen closed side and
+#: the unseen open one look the same.
 CABINET_HALF, CABINET_HEIGHT, CABINET_WALL = 0.1, 0.16, 0.008
 
 
@@ -959,6 +960,78 @@ def _cabinet_contents(rng: np.random.Generator, index: int) -> dict[str, object]
     }
 
 
+#: A wall taller than the camera's start height (50 cm, its top 20 cm above the camera) across
+#: the middle of the table, with a return wall of the same height running back from one of its
+#: ends (an L). From the start nothing behind the wall shows, the return wall included, so both
+#: ends look alike; past the open end a view level with the table sees behind the wall, past the
+#: other end the return wall blocks every view that the 15-step budget can reach. Looking over
+#: the top hardly works either: from the highest reachable pose (1.8 m; one more step leaves the
+#: camera bounds) the sight line over the top edge reaches the object 15 cm behind the wall only
+#: from within 0.115 m of the wall's face, and the camera body keeps 0.1 m from it (axis-aligned
+#: steps stop 0.24 m before it).
+WALL_X, WALL_HALF, WALL_HEIGHT, WALL_RETURN = 0.1, 0.3, 0.5, 0.4
+
+
+def _l_wall(open_side: int) -> str:
+    """The wall across the table and its return, which closes the end on the side ``-open_side``."""
+    rgba = ".6 .6 .65 1"
+    z = TABLE_TOP + WALL_HEIGHT / 2
+    ry = -open_side * WALL_HALF
+    return (
+        f'<body name="wall"><geom type="box" size=".01 {WALL_HALF} {WALL_HEIGHT / 2}" pos="{WALL_X} 0 {z:.3f}" '
+        f'rgba="{rgba}"/><geom type="box" size="{WALL_RETURN / 2} .01 {WALL_HEIGHT / 2}" '
+        f'pos="{WALL_X + WALL_RETURN / 2:.3f} {ry} {z:.3f}" rgba="{rgba}"/></body>'
+    )
+
+
+def _wall_attribute(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """The colour of an object behind a tall L-shaped wall, open at one end only; an object of
+    that shape in each of the three options' colours stands in plain view."""
+    shape = str(rng.choice(["cube", "cylinder", "pill"]))
+    answer, *wrong = (str(c) for c in rng.choice(list(COLOURS), size=3, replace=False))
+    open_side = 1 if index % 2 == 0 else -1  # each end equally often: no end is a safe guess
+    size = float(rng.uniform(0.025, 0.03))
+    hidden_at = (WALL_X + 0.15, float(rng.uniform(-0.08, 0.08)))
+    front = _front_slots(rng, 3)
+    things = [(answer, hidden_at)] + [(c, spot) for c, spot in zip([answer, *wrong], front, strict=True)]
+    parts = [table(), _l_wall(open_side)]
+    objects: list[dict[str, object]] = [
+        {"name": "wall", "category": "wall", "display_name": "tall grey wall"},
+        TABLE_OBJECT,
+    ]
+    names = [""] * len(things)
+    for slot, i in enumerate(rng.permutation(len(things))):
+        c, (x, y) = things[int(i)]
+        names[int(i)] = f"obj_{slot}"
+        parts.append(_body(f"obj_{slot}", shape, size, COLOURS[c], x, y))
+        objects.append({"name": f"obj_{slot}", "category": shape, "display_name": f"{c} {shape}", "graspable": True})
+    options = [answer, *wrong]
+    rng.shuffle(options)
+    # past the open end, level with the wall's line, facing the object
+    route = _route((hidden_at[0], hidden_at[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
+    sideways = ("move_left", "move_right")
+    return {
+        "question": f"What colour is the {shape} hidden behind the tall grey wall: "
+        f"{options[0]}, {options[1]} or {options[2]}?",
+        "answer": answer,
+        "answer_type": "choice",
+        "options": options,
+        "mujoco": {
+            "mjcf": mjcf_document(f"wall_attribute_{index}", "", "".join(parts)),
+            "objects": objects,
+            "actions": ["camera"],
+            "targets": [names[0]],
+        },
+        "witness": Witness(
+            deciding=(names[0],),
+            hidden=(names[0],),
+            # sideways first: going forward first would run into the wall
+            route=tuple(a for a in route if a in sideways) + tuple(a for a in route if a not in sideways),
+            in_view=(*names[1:], "wall"),
+        ),
+    }
+
+
 GENERATORS: tuple[Generator, ...] = (
     Generator("occlusion", "Perceptual Grounding", "Partial Occlusion", "occlusion", _partial_occlusion),
     Generator("counting", "Enumerative Perception", "Counting w Occlusion", "counting", _counting_with_occlusion),
@@ -1000,6 +1073,14 @@ GENERATORS: tuple[Generator, ...] = (
         "Contents of Side-Open Cabinets",
         "storage",
         _cabinet_contents,
+        "hard",
+    ),
+    Generator(
+        "wall_attribute",
+        "Perceptual Grounding",
+        "Attribute behind an L-Shaped Wall",
+        "attribute",
+        _wall_attribute,
         "hard",
     ),
 )

@@ -60,7 +60,9 @@ def test_sizes_and_mini_subset() -> None:
     assert {t.metadata["tier"] for t in FULL} == {"standard", "hard"}
     tiers = [load_tasks(f"builtin:{tier}") for tier in ("standard", "hard")]
     assert [t.id for t in tiers[0]] + [t.id for t in tiers[1]] == [t.id for t in FULL]
-    assert {t.metadata["tier"] for t in tiers[1]} == {"hard"} and len(tiers[1]) == len([g for g in GENERATORS if g.tier == "hard"]) * INSTANCES_PER_SUBCATEGORY
+    assert {t.metadata["tier"] for t in tiers[1]} == {"hard"} and len(tiers[1]) == len(
+        [g for g in GENERATORS if g.tier == "hard"]
+    ) * INSTANCES_PER_SUBCATEGORY
     with pytest.raises(TaskError, match="builtin:huge"):
         load_tasks("builtin:huge")
 
@@ -365,6 +367,15 @@ def _truth_colour_behind(w: World) -> object:
     return w.colour(hidden)
 
 
+def _truth_colour_behind_wall(w: World) -> object:
+    """The colour of the object past the wall's plane, within its width (its return wall runs
+    back from one end, so its bounding box is no help)."""
+    (plate,) = [g for g in w.scene.objects["wall"].geom_ids if w.scene.model.geom_size[g][0] < 0.02]
+    x, half = float(w.data.geom_xpos[plate][0]), float(w.scene.model.geom_size[plate][1])
+    (hidden,) = [n for n in w.movables() if w.centre(n)[0] > x and abs(float(w.centre(n)[1])) < half]
+    return w.colour(hidden)
+
+
 def _truth_holder(w: World) -> object:
     colour, shape = _colour_and_shape(w.task.question)
     (item,) = [n for n in w.movables() if w.colour(n) == colour and w.category(n) == shape]
@@ -387,6 +398,7 @@ TRUTH: dict[str, Callable[[World], object]] = {
     "contents": _truth_holder,
     "cabinet": _truth_in("cabinet"),
     "cabinet_row": _truth_holder,
+    "wall_attribute": _truth_colour_behind_wall,
 }
 """How each subcategory's answer is measured in the settled world. Inclined Plane's answer is
 dynamics: :func:`test_only_the_answer_block_slides_down_the_ramp` tries it in the simulator."""
