@@ -964,11 +964,11 @@ def _cabinet_contents(rng: np.random.Generator, index: int) -> dict[str, object]
 #: the middle of the table, with a return wall of the same height running back from one of its
 #: ends (an L). From the start nothing behind the wall shows, the return wall included, so both
 #: ends look alike; past the open end a view level with the table sees behind the wall, past the
-#: other end the return wall blocks every view that the 15-step budget can reach. Looking over
-#: the top hardly works either: from the highest reachable pose (1.8 m; one more step leaves the
-#: camera bounds) the sight line over the top edge reaches the object 15 cm behind the wall only
-#: from within 0.115 m of the wall's face, and the camera body keeps 0.1 m from it (axis-aligned
-#: steps stop 0.24 m before it).
+#: other end the return wall blocks every level view. The other way is over the top of a wall
+#: (the front one or the return), from nearly above it: the sight line over its top edge reaches the
+#: object 15 cm behind it only from within 0.115 m of the wall's face even at 1.8 m (the highest
+#: pose), so the camera has to rise at least 0.3 m above its start and pass above the wall itself
+#: before a steep look down (about 9 actions) shows the object.
 WALL_X, WALL_HALF, WALL_HEIGHT, WALL_RETURN = 0.1, 0.3, 0.5, 0.4
 
 
