@@ -838,6 +838,13 @@ def _container_contents(rng: np.random.Generator, index: int) -> dict[str, objec
 CABINET_HALF, CABINET_HEIGHT, CABINET_WALL = 0.1, 0.16, 0.008
 
 
+def _sideways_first(route: tuple[str, ...]) -> tuple[str, ...]:
+    """``route`` with its sideways moves first: out to the side before going forward, so the
+    camera does not pass just above (or into) what stands in front of it."""
+    sideways = ("move_left", "move_right")
+    return tuple(a for a in route if a in sideways) + tuple(a for a in route if a not in sideways)
+
+
 def _cabinet(name: str, x: float, y: float, open_side: int, rgba: str) -> str:
     """A static cabinet standing on the table at (x, y), open towards ``open_side`` * y."""
     h, w, z = CABINET_HALF, CABINET_WALL, CABINET_HEIGHT / 2
@@ -878,7 +885,6 @@ def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
     options = [target, *others]
     rng.shuffle(options)
     route = _route((cab[0], cab[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
-    sideways = ("move_left", "move_right")
     return {
         "question": f"What is inside the {cab_colour} cabinet: a {options[0]}, a {options[1]} or a {options[2]}?",
         "answer": target,
@@ -894,14 +900,14 @@ def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
             deciding=(names[0],),
             hidden=(names[0],),
             # sideways first: going forward first would pass just above the cabinet
-            route=tuple(a for a in route if a in sideways) + tuple(a for a in route if a not in sideways),
+            route=_sideways_first(route),
             in_view=(*names[1:], "cabinet"),
         ),
     }
 
 
-#: Three cabinets in a row along the line of sight, 10 cm apart: from the start only the front
-#: one's front and the tops show. Seen from well out to one side (0.75 m), level with the row,
+#: Three cabinets in a row along the line of sight, 10 cm apart: from the start the front one
+#: hides most of the others' fronts, and no opening shows. Seen from well out to one side (0.75 m), level with the row,
 #: every cabinet open to that side shows inside in one view; none open to the other does.
 CABINET_ROW_X = (-0.25, 0.05, 0.35)
 
@@ -938,7 +944,6 @@ def _cabinet_contents(rng: np.random.Generator, index: int) -> dict[str, object]
     at = spots[holder]
     forward = round((at[0] - START_POS[0]) / MOVE_STEP)
     route = _route((at[0], at[1], TABLE_TOP + 0.03), forward=forward, left=3 * sides[holder])
-    sideways = ("move_left", "move_right")
     return {
         "question": f"Which cabinet holds the {colour} {shape}: the {options[0]}, the {options[1]} or the {options[2]}?",
         "answer": options[holder],
@@ -954,7 +959,7 @@ def _cabinet_contents(rng: np.random.Generator, index: int) -> dict[str, object]
             deciding=(names[holder],),
             hidden=tuple(names[:3]),
             # sideways first: going forward first would pass just above the cabinets
-            route=tuple(a for a in route if a in sideways) + tuple(a for a in route if a not in sideways),
+            route=_sideways_first(route),
             in_view=(names[3], "cabinet_0", "cabinet_1", "cabinet_2"),
         ),
     }
@@ -1009,7 +1014,6 @@ def _wall_attribute(rng: np.random.Generator, index: int) -> dict[str, object]:
     rng.shuffle(options)
     # past the open end, level with the wall's line, facing the object
     route = _route((hidden_at[0], hidden_at[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
-    sideways = ("move_left", "move_right")
     return {
         "question": f"What colour is the {shape} hidden behind the tall grey wall: "
         f"{options[0]}, {options[1]} or {options[2]}?",
@@ -1026,7 +1030,7 @@ def _wall_attribute(rng: np.random.Generator, index: int) -> dict[str, object]:
             deciding=(names[0],),
             hidden=(names[0],),
             # sideways first: going forward first would run into the wall
-            route=tuple(a for a in route if a in sideways) + tuple(a for a in route if a not in sideways),
+            route=_sideways_first(route),
             in_view=(*names[1:], "wall"),
         ),
     }
