@@ -822,6 +822,220 @@ def _container_contents(rng: np.random.Generator, index: int) -> dict[str, objec
     }
 
 
+# -- the lookahead tier: where the one-step-best action is the wrong one -----------------------
+#
+# A one-step explorer has to judge an action before taking it, from the map it has: space it has
+# not seen is unknown, and an unseen wall cannot be told from an opening. A search that renders
+# the candidate steps in simulation sees what each step really shows before it commits.
+
+#: A cabinet: a static box with a top, open on one side only (+y or -y), 20 cm square and 16 cm
+#: tall outside. From the start pose (x = -0.9, y = 0, 14 cm above its top) the camera sees the
+#: closed front (-x) and the top; both side planes lie on either side of the camera's y, so no
+#: straight sight line from there enters the side opening. What is inside shows only through
+#: the opening, from a pose out past the open side's plane and level with the cabinet (the
+#: witness goes 0.75 m sideways and faces it), and from the start the unseen closed side and
+#: the unseen open one look the same.
+CABINET_HALF, CABINET_HEIGHT, CABINET_WALL = 0.1, 0.16, 0.008
+
+
+def _sideways_first(route: tuple[str, ...]) -> tuple[str, ...]:
+    """``route`` with its sideways moves first: out to the side before going forward, so the
+    camera does not pass just above (or into) what stands in front of it."""
+    sideways = ("move_left", "move_right")
+    return tuple(a for a in route if a in sideways) + tuple(a for a in route if a not in sideways)
+
+
+def _cabinet(name: str, x: float, y: float, open_side: int, rgba: str) -> str:
+    """A static cabinet standing on the table at (x, y), open towards ``open_side`` * y."""
+    h, w, z = CABINET_HALF, CABINET_WALL, CABINET_HEIGHT / 2
+    walls = [
+        f'<geom type="box" size="{h} {h} {w}" pos="0 0 {2 * z - w}" rgba="{rgba}"/>',  # top
+        f'<geom type="box" size="{w} {h} {z - w}" pos="{h - w} 0 {z - w}" rgba="{rgba}"/>',  # back
+        f'<geom type="box" size="{w} {h} {z - w}" pos="{-h + w} 0 {z - w}" rgba="{rgba}"/>',  # front
+        # the closed side: the one away from the opening
+        f'<geom type="box" size="{h - 2 * w} {w} {z - w}" pos="0 {-open_side * (h - w)} {z - w}" rgba="{rgba}"/>',
+    ]
+    return f'<body name="{name}" pos="{x:.4f} {y:.4f} {TABLE_TOP}">{"".join(walls)}</body>'
+
+
+def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """An object inside a cabinet open on one side only; one object of each of the three
+    options' shapes stands in plain view (a forced guess is right a third of the time)."""
+    target, *others = (str(s) for s in rng.choice(SHAPES, size=3, replace=False))
+    cab_colour, *colours = (str(c) for c in rng.choice(list(COLOURS), size=5, replace=False))
+    open_side = 1 if index % 2 == 0 else -1  # each side equally often: no side is a safe guess
+    size = float(rng.uniform(0.022, 0.026))
+    cab = (float(rng.uniform(0.12, 0.2)), float(rng.uniform(-0.04, 0.04)))
+    front = _front_slots(rng, 3)
+    things = [(target, colours[0], cab), (target, colours[1], front[0])]
+    things += [(shape, colour, spot) for shape, colour, spot in zip(others, colours[2:], front[1:], strict=True)]
+    parts = [table(), _cabinet("cabinet", *cab, open_side, COLOURS[cab_colour])]
+    objects: list[dict[str, object]] = [
+        {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
+        TABLE_OBJECT,
+    ]
+    names = [""] * len(things)
+    for slot, i in enumerate(rng.permutation(len(things))):
+        shape, colour, (x, y) = things[int(i)]
+        names[int(i)] = f"obj_{slot}"
+        parts.append(_body(f"obj_{slot}", shape, size, COLOURS[colour], x, y))
+        objects.append(
+            {"name": f"obj_{slot}", "category": shape, "display_name": f"{colour} {shape}", "graspable": True}
+        )
+    options = [target, *others]
+    rng.shuffle(options)
+    route = _route((cab[0], cab[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
+    return {
+        "question": f"What is inside the {cab_colour} cabinet: a {options[0]}, a {options[1]} or a {options[2]}?",
+        "answer": target,
+        "answer_type": "choice",
+        "options": options,
+        "mujoco": {
+            "mjcf": mjcf_document(f"cabinet_{index}", "", "".join(parts)),
+            "objects": objects,
+            "actions": ["camera"],
+            "targets": [names[0], "cabinet"],
+        },
+        "witness": Witness(
+            deciding=(names[0],),
+            hidden=(names[0],),
+            # sideways first: going forward first would pass just above the cabinet
+            route=_sideways_first(route),
+            in_view=(*names[1:], "cabinet"),
+        ),
+    }
+
+
+#: Three cabinets in a row along the line of sight, 10 cm apart: from the start the front one
+#: hides most of the others' fronts, and no opening shows. Seen from well out to one side (0.75 m), level with the row,
+#: every cabinet open to that side shows inside in one view; none open to the other does.
+CABINET_ROW_X = (-0.25, 0.05, 0.35)
+
+
+def _cabinet_contents(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """Which of three cabinets in a row, each open on one side only (drawn independently), holds a
+    named object; the others hold look-alikes (same shape, other colours), and an object of the
+    named colour but another shape stands in plain view."""
+    shape, other_shape = (str(s) for s in rng.choice(["cube", "cylinder", "ball"], size=2, replace=False))
+    cab_colours = [str(c) for c in rng.choice(list(COLOURS), size=3, replace=False)]
+    colour, *decoy_colours = (str(c) for c in rng.choice(list(COLOURS), size=3, replace=False))
+    holder = int(rng.integers(0, 3))
+    sides = [1 if bit else -1 for bit in rng.integers(0, 2, size=3)]
+    size = float(rng.uniform(0.022, 0.026))
+    dx, dy = (float(v) for v in rng.uniform(-0.02, 0.02, size=2))
+    spots = [(x + dx, dy) for x in CABINET_ROW_X]
+    inside = [colour if k == holder else decoy_colours[k - (k > holder)] for k in range(3)]
+    things = [(shape, inside[k], spots[k]) for k in range(3)]
+    things.append((other_shape, colour, (-0.45, float(rng.choice([-1, 1]) * rng.uniform(0.15, 0.3)))))
+    parts = [table()]
+    objects: list[dict[str, object]] = [TABLE_OBJECT]
+    for k, cc in enumerate(cab_colours):
+        parts.append(_cabinet(f"cabinet_{k}", *spots[k], sides[k], COLOURS[cc]))
+        objects.append(
+            {"name": f"cabinet_{k}", "category": "cabinet", "display_name": f"{cc} cabinet", "container": True}
+        )
+    names = [""] * len(things)
+    for slot, i in enumerate(rng.permutation(len(things))):
+        s, c, (x, y) = things[int(i)]
+        names[int(i)] = f"obj_{slot}"
+        parts.append(_body(f"obj_{slot}", s, size, COLOURS[c], x, y))
+        objects.append({"name": f"obj_{slot}", "category": s, "display_name": f"{c} {s}", "graspable": True})
+    options = [f"{cc} cabinet" for cc in cab_colours]
+    at = spots[holder]
+    forward = round((at[0] - START_POS[0]) / MOVE_STEP)
+    route = _route((at[0], at[1], TABLE_TOP + 0.03), forward=forward, left=3 * sides[holder])
+    return {
+        "question": f"Which cabinet holds the {colour} {shape}: the {options[0]}, the {options[1]} or the {options[2]}?",
+        "answer": options[holder],
+        "answer_type": "choice",
+        "options": options,
+        "mujoco": {
+            "mjcf": mjcf_document(f"cabinet_contents_{index}", "", "".join(parts)),
+            "objects": objects,
+            "actions": ["camera"],
+            "targets": [names[holder], f"cabinet_{holder}"],
+        },
+        "witness": Witness(
+            deciding=(names[holder],),
+            hidden=tuple(names[:3]),
+            # sideways first: going forward first would pass just above the cabinets
+            route=_sideways_first(route),
+            in_view=(names[3], "cabinet_0", "cabinet_1", "cabinet_2"),
+        ),
+    }
+
+
+#: A wall taller than the camera's start height (50 cm, its top 20 cm above the camera) across
+#: the middle of the table, with a return wall of the same height running back from one of its
+#: ends (an L). From the start nothing behind the wall shows, the return wall included, so both
+#: ends look alike; past the open end a view level with the table sees behind the wall, past the
+#: other end the return wall blocks every level view. The other way is over the top of a wall
+#: (the front one or the return), from nearly above it: the sight line over its top edge reaches the
+#: object 15 cm behind it only from within 0.115 m of the wall's face even at 1.8 m (the highest
+#: pose), so the camera has to rise at least 0.3 m above its start and pass above the wall itself
+#: before a steep look down (about 9 actions) shows the object.
+WALL_X, WALL_HALF, WALL_HEIGHT, WALL_RETURN = 0.1, 0.3, 0.5, 0.4
+
+
+def _l_wall(open_side: int) -> str:
+    """The wall across the table and its return, which closes the end on the side ``-open_side``."""
+    rgba = ".6 .6 .65 1"
+    z = TABLE_TOP + WALL_HEIGHT / 2
+    ry = -open_side * WALL_HALF
+    return (
+        f'<body name="wall"><geom type="box" size=".01 {WALL_HALF} {WALL_HEIGHT / 2}" pos="{WALL_X} 0 {z:.3f}" '
+        f'rgba="{rgba}"/><geom type="box" size="{WALL_RETURN / 2} .01 {WALL_HEIGHT / 2}" '
+        f'pos="{WALL_X + WALL_RETURN / 2:.3f} {ry} {z:.3f}" rgba="{rgba}"/></body>'
+    )
+
+
+def _wall_attribute(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """The colour of an object behind a tall L-shaped wall, open at one end only; an object of
+    that shape in each of the three options' colours stands in plain view."""
+    shape = str(rng.choice(["cube", "cylinder", "pill"]))
+    answer, *wrong = (str(c) for c in rng.choice(list(COLOURS), size=3, replace=False))
+    open_side = 1 if index % 2 == 0 else -1  # each end equally often: no end is a safe guess
+    size = float(rng.uniform(0.025, 0.03))
+    hidden_at = (WALL_X + 0.15, float(rng.uniform(-0.08, 0.08)))
+    front = _front_slots(rng, 3)
+    things = [(answer, hidden_at)] + [(c, spot) for c, spot in zip([answer, *wrong], front, strict=True)]
+    parts = [table(), _l_wall(open_side)]
+    objects: list[dict[str, object]] = [
+        {"name": "wall", "category": "wall", "display_name": "tall grey wall"},
+        TABLE_OBJECT,
+    ]
+    names = [""] * len(things)
+    for slot, i in enumerate(rng.permutation(len(things))):
+        c, (x, y) = things[int(i)]
+        names[int(i)] = f"obj_{slot}"
+        parts.append(_body(f"obj_{slot}", shape, size, COLOURS[c], x, y))
+        objects.append({"name": f"obj_{slot}", "category": shape, "display_name": f"{c} {shape}", "graspable": True})
+    options = [answer, *wrong]
+    rng.shuffle(options)
+    # past the open end, level with the wall's line, facing the object
+    route = _route((hidden_at[0], hidden_at[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
+    return {
+        "question": f"What colour is the {shape} hidden behind the tall grey wall: "
+        f"{options[0]}, {options[1]} or {options[2]}?",
+        "answer": answer,
+        "answer_type": "choice",
+        "options": options,
+        "mujoco": {
+            "mjcf": mjcf_document(f"wall_attribute_{index}", "", "".join(parts)),
+            "objects": objects,
+            "actions": ["camera"],
+            "targets": [names[0]],
+        },
+        "witness": Witness(
+            deciding=(names[0],),
+            hidden=(names[0],),
+            # sideways first: going forward first would run into the wall
+            route=_sideways_first(route),
+            in_view=(*names[1:], "wall"),
+        ),
+    }
+
+
 GENERATORS: tuple[Generator, ...] = (
     Generator("occlusion", "Perceptual Grounding", "Partial Occlusion", "occlusion", _partial_occlusion),
     Generator("counting", "Enumerative Perception", "Counting w Occlusion", "counting", _counting_with_occlusion),
@@ -854,6 +1068,25 @@ GENERATORS: tuple[Generator, ...] = (
         "attribute", "Perceptual Grounding", "Attribute Recognition", "attribute", _attribute_recognition, "hard"
     ),
     Generator("contents", "Physical Structure", "Container Contents", "storage", _container_contents, "hard"),
+    Generator(
+        "cabinet", "Perceptual Grounding", "Occlusion in Side-Open Cabinets", "occlusion", _cabinet_occlusion, "hard"
+    ),
+    Generator(
+        "cabinet_row",
+        "Physical Structure",
+        "Contents of Side-Open Cabinets",
+        "storage",
+        _cabinet_contents,
+        "hard",
+    ),
+    Generator(
+        "wall_attribute",
+        "Perceptual Grounding",
+        "Attribute behind an L-Shaped Wall",
+        "attribute",
+        _wall_attribute,
+        "hard",
+    ),
 )
 
 
