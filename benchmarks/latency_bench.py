@@ -29,7 +29,7 @@ from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Ques
 from pw_ray.cluster.pool import SimulatorPool
 from pw_ray.cluster.world import RayWorld
 from pw_ray.config import PoolConfig, SearchConfig, WorldConfig
-from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
+from pw_ray.search.interfaces import Pair, TaskWorld, Transition
 from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.search.result import SolveResult
 
@@ -70,16 +70,13 @@ class OneAtATime:
     def renders(self) -> int:
         return self.inner.renders
 
-    async def reset(self) -> Expansion:
+    async def reset(self) -> Transition:
         return await self.inner.reset()
 
-    async def actions(self, states: Sequence[bytes]) -> list[list[str]]:
-        return [(await self.inner.actions([s]))[0] for s in states]
-
-    async def probe(self, pairs: Sequence[Pair]) -> list[Probe]:
+    async def probe(self, pairs: Sequence[Pair]) -> list[Transition]:
         return [(await self.inner.probe([p]))[0] for p in pairs]
 
-    async def expand(self, pairs: Sequence[Pair]) -> list[Expansion]:
+    async def expand(self, pairs: Sequence[Pair]) -> list[Transition]:
         return [(await self.inner.expand([p]))[0] for p in pairs]
 
 
@@ -95,7 +92,7 @@ def run(variant: str, tasks: list[pw_ray.tasks.TaskRecord], pool: SimulatorPool,
     async def solve_all() -> list[SolveResult]:
         out = []
         for task in tasks:
-            world: TaskWorld = RayWorld(pool, task)
+            world: TaskWorld = RayWorld(pool, task, agents.needs)
             if variant == "naive":
                 world = OneAtATime(world)
             out.append(await search.solve(task, world))

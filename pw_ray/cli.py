@@ -38,15 +38,18 @@ def cmd_render(args: argparse.Namespace) -> int:
     scene: str | Path = Path(args.scene) if args.scene.endswith(".xml") else args.scene
     with Simulator.for_scene(scene, config=config) as sim:
         root = sim.reset()
+        assert root.observation is not None  # reset and step render
         (out / "start.png").write_bytes(root.observation.png())
-        actions = sim.actions(root.state)
         index: list[dict[str, object]] = [
             {"action": None, "image": "start.png", "visible": root.observation.visible_pixels()}
         ]
+        actions = root.actions
         for i, action in enumerate(actions, start=1):
             child = sim.step(root.state, action)
+            view = child.observation
+            assert view is not None
             stem = f"{i:02d}_{action.name.replace(' ', '_')}"
-            (out / f"{stem}.png").write_bytes(child.observation.png())
+            (out / f"{stem}.png").write_bytes(view.png())
             frames = []
             for j, frame in enumerate(child.frames[:-1], start=1):
                 name = f"{stem}_frame{j}.png"
@@ -59,7 +62,7 @@ def cmd_render(args: argparse.Namespace) -> int:
                     "frames": frames,
                     "settle_steps": child.info.settle_steps,
                     "at_rest": child.info.at_rest,
-                    "visible": child.observation.visible_pixels(),
+                    "visible": view.visible_pixels(),
                 }
             )
             if not args.quiet:

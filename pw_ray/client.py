@@ -12,7 +12,7 @@ import asyncio
 import contextlib
 import os
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +23,7 @@ from pw_ray.cluster.local import LocalWorld
 from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, validate
 from pw_ray.errors import ConfigError
 from pw_ray.search.baselines import active, passive
-from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
+from pw_ray.search.interfaces import Pair, TaskWorld, Transition
 from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.search.result import SolveResult
 from pw_ray.search.timing import Clock, TimedWorld, timed_agents
@@ -31,6 +31,7 @@ from pw_ray.tasks.answers import score
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.vlm.messages import Prompt, Reply
 from pw_ray.vlm.presets import preflight, resolve_provider
+from pw_ray.world.observation import Needs
 
 METHODS = ("parallelworld", "active", "passive")
 
@@ -47,6 +48,13 @@ def _schedule(value: Any) -> ScheduleConfig:
     if isinstance(value, dict):
         return validate(ScheduleConfig, value, where)
     raise ConfigError(f"schedule must be 'alternating', 'fixed', an int K or a mapping, got {value!r}")
+
+
+def _needs(agents: Needs, search: SearchConfig) -> Needs:
+    """What the world renders and ships for one solve: what its agents use, plus what the trace
+    keeps (route images, PNG unless the agents' images are encoded already; thumbnails)."""
+    image = agents.image if agents.image != "none" or not search.route_images else "png"
+    return replace(agents, image=image, thumbnail=search.thumbnails)
 
 
 def _account(result: SolveResult, ledger: Ledger) -> None:
@@ -91,23 +99,20 @@ class _Tracked:
         for state, depth in zip(states, depths, strict=True):
             self._depth.setdefault(state, depth)
 
-    async def reset(self) -> Expansion:
+    async def reset(self) -> Transition:
         root = await self._world.reset()
         self._note([root.state], [0])
         if self._progress.step is None:
             self._progress.step = 0
         return root
 
-    async def actions(self, states: Sequence[bytes]) -> list[list[str]]:
-        return await self._world.actions(states)
-
-    async def probe(self, pairs: Sequence[Pair]) -> list[Probe]:
+    async def probe(self, pairs: Sequence[Pair]) -> list[Transition]:
         depths = self._reach(pairs)
         out = await self._world.probe(pairs)
         self._note((p.state for p in out), depths)
         return out
 
-    async def expand(self, pairs: Sequence[Pair]) -> list[Expansion]:
+    async def expand(self, pairs: Sequence[Pair]) -> list[Transition]:
         depths = self._reach(pairs)
         out = await self._world.expand(pairs)
         self._note((e.state for e in out), depths)
@@ -246,13 +251,13 @@ class ParallelWorld:
 
     # -- solving ---------------------------------------------------------------------------
 
-    def _world(self, task: TaskRecord) -> TaskWorld:
+    def _world(self, task: TaskRecord, needs: Needs) -> TaskWorld:
         pool = self._ensure_pool()
         if pool is None:
-            return LocalWorld(task, self.config.world)
+            return LocalWorld(task, self.config.world, needs)
         from pw_ray.cluster.world import RayWorld
 
-        return RayWorld(pool, task)
+        return RayWorld(pool, task, needs)
 
     async def solve_async(
         self,
@@ -275,7 +280,8 @@ class ParallelWorld:
         method = method or self.config.method
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
-        world = self._world(task)
+        search = search or self.config.search
+        world = self._world(task, _needs(backend.agents.needs, search))
         # one ledger per solve: concurrent solves of the same task id keep separate accounts
         ledger = backend.vlm.account() if backend.vlm is not None else contextlib.nullcontext(None)
         if progress is not None:
@@ -283,7 +289,6 @@ class ParallelWorld:
         clock = Clock()  # busy time: the simulators' own seconds and the agents' calls
         timed, roles = TimedWorld(world, clock), timed_agents(backend.agents, clock)
         try:
-            search = search or self.config.search
             images = search.route_images
             with ledger as spent:
                 if progress is not None:

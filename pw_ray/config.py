@@ -176,7 +176,7 @@ class SearchConfig(_Section):
     """Stop at the first checkpoint whose confidence exceeds gamma with a valid answer."""
     schedule: ScheduleConfig = ScheduleConfig()
     """The width schedule."""
-    replay: Literal["always", "verify", "off"] = "always"
+    replay: Literal["always", "verify", "trust"] = "always"
     """Replay kept actions from their parents: ``always`` (the paper), ``verify`` (also compare
     with the candidate and record mismatches), ``off``."""
     dedupe: bool = True
@@ -253,8 +253,12 @@ class ProviderConfig(_Section):
     """Model that answers (and drives the Active baseline)."""
     structured_output: bool = True
     """Send ``response_format: json_schema`` (strict); off for servers without it."""
-    image_format: Literal["png", "jpeg"] = "png"
-    """How images are encoded for the request."""
+    image_format: Literal["png", "jpeg"] = "jpeg"
+    """How images are encoded for the request: ``jpeg`` (compact; ~10-20 KB at 320x240) or
+    ``png`` (lossless). The simulator actors encode each image once, so the driver never holds
+    raw arrays for a VLM run."""
+    jpeg_quality: int = Field(90, ge=1, le=95)
+    """JPEG quality (Pillow's scale; above 95 it only grows the file)."""
     image_detail: Literal["auto", "low", "high"] = "auto"
     """OpenAI ``image_url.detail``."""
     max_tokens: int = Field(1024, ge=1)

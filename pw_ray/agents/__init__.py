@@ -14,6 +14,7 @@ from pw_ray.agents.base import (
 from pw_ray.agents.offline import OfflineActivePolicy, OfflineAnswerer, OfflineVerifier
 from pw_ray.agents.perception import Percept, merge, perceive
 from pw_ray.errors import ConfigError
+from pw_ray.world.observation import Needs
 
 BACKENDS = ("offline",)
 
@@ -21,7 +22,8 @@ BACKENDS = ("offline",)
 def build_agents(backend: str) -> Agents:
     """The agents of a backend by name (``offline``: the perception agents, no network)."""
     if backend == "offline":
-        return Agents(OfflineVerifier(), OfflineAnswerer(), OfflineActivePolicy())
+        # they read rgb, depth and segmentation of each post-action view, never the frames
+        return Agents(OfflineVerifier(), OfflineAnswerer(), OfflineActivePolicy(), needs=Needs(frames=False))
     raise ConfigError(f"unknown agents backend {backend!r} (available: {', '.join(BACKENDS)})")
 
 

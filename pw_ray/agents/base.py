@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from pw_ray.tasks.records import TaskRecord
-from pw_ray.world.observation import Observation
+from pw_ray.world.observation import Needs, Observation
 
 
 @dataclass(frozen=True)
@@ -117,8 +117,10 @@ class ActivePolicy(Protocol):
 
 @dataclass(frozen=True)
 class Agents:
-    """The three roles, from one backend."""
+    """The three roles, from one backend, and what they use of each observation."""
 
     verifier: Verifier
     answerer: Answerer
     policy: ActivePolicy
+    needs: Needs = field(default_factory=Needs)
+    """The channels the roles read (and in what form): the world renders and ships only these."""

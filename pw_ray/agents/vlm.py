@@ -22,7 +22,7 @@ from pw_ray.config import ProviderConfig
 from pw_ray.errors import VLMResponseError
 from pw_ray.vlm.messages import Image, Prompt, Reply, extract_json
 from pw_ray.world.imaging import encode_jpeg, encode_png
-from pw_ray.world.observation import Observation
+from pw_ray.world.observation import Needs, Observation
 
 Complete = Callable[[Prompt, str], Awaitable[Reply]]
 
@@ -113,9 +113,12 @@ class VLMBackend:
         self.ledgers: dict[str, Ledger] = {}
 
     def image(self, label: str, obs: Observation) -> Image:
+        media_type = f"image/{self.config.image_format}"
+        if obs.image is not None and obs.image.media_type == media_type:
+            return Image(label, obs.image.data, media_type)  # encoded once, where it was rendered
         if self.config.image_format == "jpeg":
-            return Image(label, encode_jpeg(obs.rgb), "image/jpeg")
-        return Image(label, encode_png(obs.rgb), "image/png")
+            return Image(label, encode_jpeg(obs.rgb, self.config.jpeg_quality), media_type)
+        return Image(label, encode_png(obs.rgb), media_type)
 
     @contextlib.contextmanager
     def account(self) -> Iterator[Ledger]:
@@ -319,4 +322,6 @@ class VLMActivePolicy:
 
 def vlm_agents(config: ProviderConfig, complete: Complete) -> tuple[Agents, VLMBackend]:
     backend = VLMBackend(config, complete)
-    return Agents(VLMVerifier(backend), VLMAnswerer(backend), VLMActivePolicy(backend)), backend
+    # a model sees only the rgb: the actors encode it once and ship nothing else
+    needs = Needs(channels=(), image=config.image_format, quality=config.jpeg_quality, frames=True)
+    return Agents(VLMVerifier(backend), VLMAnswerer(backend), VLMActivePolicy(backend), needs=needs), backend

@@ -314,13 +314,19 @@ def plan_bench(
     return identity.plan_run(rows, variants, tasks, known), variants
 
 
+#: The first bytes of every JPEG file (its SOI marker).
+JPEG_MAGIC = b"\xff\xd8"
+
+
 def _write_trace(out: Path, variant: VariantConfig, task: TaskRecord, result: SolveResult) -> None:
     folder = trace_dir(out, variant.name, task.id)
     folder.mkdir(parents=True, exist_ok=True)
     images = []
-    for depth, png in enumerate(result.route_images):
-        name = f"route_{depth:02d}.png"
-        (folder / name).write_bytes(png)
+    for depth, data in enumerate(result.route_images):
+        # as the actors encoded them: PNG, or the JPEG a VLM run's models saw
+        suffix = "jpg" if data.startswith(JPEG_MAGIC) else "png"
+        name = f"route_{depth:02d}.{suffix}"
+        (folder / name).write_bytes(data)
         images.append(name)
     thumbnails = {}
     for node_id, jpeg in result.thumbnails.items():

@@ -26,7 +26,10 @@ from ray.exceptions import GetTimeoutError, RayActorError, RayTaskError
 from pw_ray.cluster.actor import SimulatorActor
 from pw_ray.config import PoolConfig, WorldConfig
 from pw_ray.errors import PoolError, PwRayError, UnknownTaskKey, one_line
+from pw_ray.search.interfaces import Pair
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.world.observation import Needs
+from pw_ray.world.transition import Transition
 
 log = logging.getLogger(__name__)
 
@@ -124,7 +127,24 @@ class SimulatorPool:
         # renderer), then the least loaded
         return min(free, key=lambda s: (s is avoid, key not in s.keys, s.in_flight, s.index))
 
-    async def call(self, method: str, key: str, task: TaskRecord, *args: Any) -> Any:
+    # -- the world interface, typed ----------------------------------------------------------
+
+    async def reset(self, key: str, task: TaskRecord, needs: Needs) -> Transition:
+        """The root of ``task``'s world, rendered with ``needs``."""
+        root: Transition = await self._call("reset", key, task, needs)
+        return root
+
+    async def probe(self, key: str, task: TaskRecord, pairs: Sequence[Pair]) -> list[Transition]:
+        """The children of ``pairs`` without rendering (state, key, executable actions), in order."""
+        return await self._map("probe", key, task, pairs)
+
+    async def expand(self, key: str, task: TaskRecord, pairs: Sequence[Pair], needs: Needs) -> list[Transition]:
+        """The children of ``pairs`` rendered with ``needs``, in order."""
+        return await self._map("expand", key, task, pairs, needs)
+
+    # -- calls with failover -------------------------------------------------------------------
+
+    async def _call(self, method: str, key: str, task: TaskRecord, *args: Any) -> Any:
         """Run ``method`` on one actor, retrying on another when its actor fails."""
         capacity = self._condition()
         failed: _Slot | None = None
@@ -177,13 +197,13 @@ class SimulatorPool:
         slot.handle, slot.keys, slot.generation = self._spawn(), set(), slot.generation + 1
         self.replaced += 1
 
-    async def map(self, method: str, key: str, task: TaskRecord, items: Sequence[Any]) -> list[Any]:
+    async def _map(self, method: str, key: str, task: TaskRecord, items: Sequence[Any], *args: Any) -> list[Any]:
         """Split ``items`` into batches over the actors and return the results in order."""
         size = self.config.batch_size
         # spread small batches over every actor rather than filling one
         size = max(1, min(size, -(-len(items) // max(1, len(self._slots)))))
         batches = [list(items[i : i + size]) for i in range(0, len(items), size)]
-        parts = await asyncio.gather(*(self.call(method, key, task, batch) for batch in batches))
+        parts = await asyncio.gather(*(self._call(method, key, task, batch, *args) for batch in batches))
         return [r for part in parts for r in part]
 
     async def release(self, key: str) -> None:

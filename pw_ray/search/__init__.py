@@ -5,7 +5,7 @@ and MuJoCo at import time, so it runs with fakes in unit tests and anywhere the 
 """
 
 from pw_ray.search.baselines import active, passive
-from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
+from pw_ray.search.interfaces import Pair, TaskWorld, Transition
 from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.search.result import Checkpoint, SolveResult, Stats, StepTrace
 from pw_ray.search.schedule import width
@@ -15,16 +15,15 @@ from pw_ray.search.tree import Node, route_views
 __all__ = [
     "Checkpoint",
     "Clock",
-    "Expansion",
     "Node",
     "Pair",
     "ParallelWorldSearch",
-    "Probe",
     "SolveResult",
     "Stats",
     "StepTrace",
     "TaskWorld",
     "TimedWorld",
+    "Transition",
     "active",
     "passive",
     "route_views",

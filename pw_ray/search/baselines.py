@@ -12,11 +12,11 @@ import time
 
 from pw_ray.agents.base import Question, View
 from pw_ray.config import ActiveConfig
+from pw_ray.errors import ConfigError
 from pw_ray.search.interfaces import Agents, TaskWorld
 from pw_ray.search.result import Checkpoint, SolveResult, Stats
 from pw_ray.tasks.answers import parse_answer
 from pw_ray.tasks.records import TaskRecord
-from pw_ray.world.imaging import encode_png
 
 
 def _result(
@@ -32,7 +32,7 @@ def _result(
 ) -> SolveResult:
     parsed = parse_answer(task.without_answer(), final.answer)
     return SolveResult(
-        route_images=[encode_png(v.observation.rgb) for v in views or []],
+        route_images=[_encoded(v) for v in views or []],
         task_id=task.id,
         method=method,
         answer=final.answer,
@@ -45,6 +45,13 @@ def _result(
         checkpoints=checkpoints,
         forced=forced,
     )
+
+
+def _encoded(view: View) -> bytes:
+    """A route image as the world encoded it (the driver encodes nothing)."""
+    if view.observation.image is None:
+        raise ConfigError("route images need a world that encodes its images (Needs.image 'png' or 'jpeg')")
+    return view.observation.image.data
 
 
 async def _final_choice(
@@ -72,6 +79,7 @@ async def passive(
     blind = task.without_answer()
     question = Question.from_task(blind)
     root = await world.reset()
+    assert root.observation is not None, "reset renders the start view"
     views = [View((), root.observation)]
     reply = await agents.answerer.answer(question, views)
     valid = parse_answer(blind, reply.answer) is not None
@@ -102,13 +110,15 @@ async def active(
     question = Question.from_task(blind)
     stats = Stats()
     root = await world.reset()
+    assert root.observation is not None, "reset renders the start view"
     history = [View((), root.observation)]
-    state = root.state
+    state, actions = root.state, root.actions
     checkpoints: list[Checkpoint] = []
     route: list[str] = []
     for step in range(config.max_steps + 1):
-        (actions,) = await world.actions([state])
-        reply = await agents.policy.act(question, history, actions)
+        by_name = {a.name: a for a in actions}
+        # the policy still takes action names (its prompt's boundary)
+        reply = await agents.policy.act(question, history, list(by_name))
         stats.policy_calls += 1
         valid = parse_answer(blind, reply.answer) is not None
         checkpoints.append(Checkpoint(step, reply.answer, float(reply.confidence), valid, reply.reasoning))
@@ -121,13 +131,15 @@ async def active(
         if step == config.max_steps:
             stats.stop_reason = "budget"
             break
-        if reply.action not in actions:
+        chosen = by_name.get(reply.action)
+        if chosen is None:
             stats.stop_reason = f"invalid action {reply.action!r}"
             break
-        (child,) = await world.expand([(state, reply.action)])
-        route.append(reply.action)
+        (child,) = await world.expand([(state, chosen)])
+        assert child.observation is not None, "expand renders"
+        route.append(chosen.name)
         history.append(View(tuple(route), child.observation, child.frames))
-        state = child.state
+        state, actions = child.state, child.actions
         stats.steps = step + 1
     final = checkpoints[-1]
     forced = not (final.valid and final.confidence >= config.threshold)

@@ -25,13 +25,15 @@ import numpy as np
 
 from pw_ray.agents.base import Candidate, Question
 from pw_ray.config import SearchConfig
-from pw_ray.search.interfaces import Agents, Expansion, Pair, TaskWorld
+from pw_ray.errors import ConfigError
+from pw_ray.search.interfaces import Agents, Pair, TaskWorld, Transition
 from pw_ray.search.result import Checkpoint, SolveResult, Stats, StepTrace
 from pw_ray.search.schedule import width
 from pw_ray.search.tree import Node, route_views
 from pw_ray.tasks.answers import parse_answer
 from pw_ray.tasks.records import TaskRecord
-from pw_ray.world.imaging import encode_png, encode_thumbnail
+from pw_ray.world.actions import Action
+from pw_ray.world.observation import Observation
 
 
 @dataclass
@@ -72,10 +74,11 @@ class ParallelWorldSearch:
         blind = task.without_answer()
         question = Question.from_task(blind)
         stats = Stats()
-        root_exp = await world.reset()
-        root = Node(0, None, None, 0, root_exp.state, root_exp.key, root_exp.observation, kept=True)
+        start = await world.reset()
+        assert start.observation is not None, "reset renders the start view"
+        self._check_images(start)
+        root = Node(0, None, None, 0, start.state, start.key, start.observation, kept=True, actions=start.actions)
         self._thumbnail(root)
-        (root.actions,) = await world.actions([root.state])
         nodes: list[Node] = [root]
         retained, top = [root], root
         checkpoints: list[Checkpoint] = []
@@ -138,29 +141,41 @@ class ParallelWorldSearch:
             confidence=final.confidence,
             reasoning=final.reasoning,
             correct=None,  # graded by the caller, which holds the ground truth
-            route=list(top.action_path()),
+            route=[a.name for a in top.action_path()],
             stats=stats,
             checkpoints=checkpoints,
             steps=traces,
             nodes=[n.to_dict() for n in nodes],
             replay_faults=faults,
-            route_images=[encode_png(n.observation.rgb) for n in top.route() if n.observation is not None]
+            # encoded where they were rendered (see _check_images)
+            route_images=[n.observation.image.data for n in top.route() if n.observation and n.observation.image]
             if self.config.route_images
             else [],
             thumbnails={n.id: n.thumbnail for n in nodes if n.thumbnail},
             forced=forced,
         )
 
+    def _check_images(self, root: Transition) -> None:
+        """Route images and thumbnails are encoded by the world, not here: the world must ship them."""
+        obs = root.observation
+        assert obs is not None
+        if self.config.route_images and obs.image is None:
+            raise ConfigError("search.route_images needs a world that encodes its images (Needs.image 'png' or 'jpeg')")
+        if self.config.thumbnails and not obs.thumbnail:
+            raise ConfigError(
+                f"search.thumbnails={self.config.thumbnails} needs a world that encodes thumbnails (Needs.thumbnail)"
+            )
+
     def _thumbnail(self, node: Node) -> None:
         if self.config.thumbnails and node.observation is not None:
-            node.thumbnail = encode_thumbnail(node.observation.rgb, self.config.thumbnails)
+            node.thumbnail = node.observation.thumbnail
 
     # -- one step ------------------------------------------------------------------------------
 
     async def _draft(self, t: int, retained: Sequence[Node], top: Node, question: Question, world: TaskWorld) -> _Draft:
         clock = time.perf_counter()
         seconds: dict[str, float] = {}
-        pairs: list[tuple[Node, str]] = [(node, a) for node in retained for a in node.actions]
+        pairs: list[tuple[Node, Action]] = [(node, a) for node in retained for a in node.actions]
         k = width(t, question.category, self.config.schedule)
         if not pairs:
             return _Draft(t, k, [], [], 0, 0)
@@ -192,8 +207,10 @@ class ParallelWorldSearch:
         for i, exp in zip(to_render, expansions, strict=True):
             child = children[i]
             if child.state and child.state != exp.state:
-                faults.append(f"step {t}: {child.action!r} gave a different state when rendered than when probed")
-            child.state, child.key, child.observation, child.frames = exp.state, exp.key, exp.observation, exp.frames
+                faults.append(
+                    f"step {t}: {_name(child.action)!r} gave a different state when rendered than when probed"
+                )
+            _take(child, exp)
         live = [children[i] for i in to_render]
         ids = [str(i) for i in range(len(live))]
         # each candidate is judged against its own parent chain, not only the top route
@@ -206,20 +223,15 @@ class ParallelWorldSearch:
             live[int(cid)].rank = rank
         kept = [live[int(cid)] for cid in order[:k]]
         clock4 = time.perf_counter()
-        if self.config.replay != "off" and kept:
+        if self.config.replay != "trust" and kept:
+            # the paper's replay: the kept actions again from their parents' snapshots
             replays = await world.expand([(n.parent.state, n.action) for n in kept if n.parent and n.action])
             for node, again in zip(kept, replays, strict=True):
                 if self.config.replay == "verify":
                     faults += _compare(t, node, again)
-                node.state, node.key, node.observation, node.frames = (
-                    again.state,
-                    again.key,
-                    again.observation,
-                    again.frames,
-                )
+                _take(node, again)
         seconds["replay"] = time.perf_counter() - clock4
-        for node, acts in zip(kept, await world.actions([n.state for n in kept]), strict=True):
-            node.actions = acts
+        for node in kept:
             node.kept = True
         seconds["total"] = time.perf_counter() - clock
         return _Draft(t, k, children, kept, len(to_render), len(children) - len(to_render), faults, seconds)
@@ -262,12 +274,38 @@ class ParallelWorldSearch:
         return list(draft.kept), draft.kept[0]
 
 
-def _compare(t: int, node: Node, again: Expansion) -> list[str]:
+def _name(action: Action | None) -> str | None:
+    return action.name if action is not None else None
+
+
+def _take(node: Node, child: Transition) -> None:
+    """``node`` becomes the world of ``child``: state, key, images and executable actions."""
+    node.state, node.key, node.observation, node.frames, node.actions = (
+        child.state,
+        child.key,
+        child.observation,
+        child.frames,
+        child.actions,
+    )
+
+
+def _same_image(a: Observation, b: Observation) -> bool:
+    """Same rgb: the encoded bytes when both were encoded (deterministic encoders), else the arrays."""
+    if a.image is not None and b.image is not None:
+        return a.image == b.image
+    return np.array_equal(a.rgb, b.rgb)
+
+
+def _compare(t: int, node: Node, again: Transition) -> list[str]:
     problems = []
     if again.state != node.state:
-        problems.append(f"step {t}: replay of {node.action!r} gave a different state than its candidate")
-    elif node.observation is not None and not np.array_equal(again.observation.rgb, node.observation.rgb):
-        problems.append(f"step {t}: replay of {node.action!r} rendered a different image than its candidate")
+        problems.append(f"step {t}: replay of {_name(node.action)!r} gave a different state than its candidate")
+    elif (
+        node.observation is not None
+        and again.observation is not None
+        and not _same_image(again.observation, node.observation)
+    ):
+        problems.append(f"step {t}: replay of {_name(node.action)!r} rendered a different image than its candidate")
     return problems
 
 

@@ -98,7 +98,8 @@ class SolveResult:
     """Every node: id, parent, action, depth, verifier rank, kept / pruned."""
     replay_faults: list[str] = field(default_factory=list)
     route_images: list[bytes] = field(default_factory=list, repr=False)
-    """PNG of each route observation, root first (when ``search.route_images`` is on)."""
+    """Each route observation as the world encoded it (PNG, or the JPEG a VLM run's models saw),
+    root first (when ``search.route_images`` is on)."""
     thumbnails: dict[int, bytes] = field(default_factory=dict, repr=False)
     """Node id -> small JPEG of every rendered node (when ``search.thumbnails`` is on)."""
     forced: bool = False

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View
-from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
+from pw_ray.search.interfaces import Pair, TaskWorld, Transition
 from pw_ray.search.result import Stats
 
 
@@ -53,20 +53,17 @@ class TimedWorld:
     def renders(self) -> int:
         return self.world.renders
 
-    async def reset(self) -> Expansion:
+    async def reset(self) -> Transition:
         root = await self.world.reset()
         self.clock.sim_s += root.seconds
         return root
 
-    async def actions(self, states: Sequence[bytes]) -> list[list[str]]:
-        return await self.world.actions(states)
-
-    async def probe(self, pairs: Sequence[Pair]) -> list[Probe]:
+    async def probe(self, pairs: Sequence[Pair]) -> list[Transition]:
         out = await self.world.probe(pairs)
         self.clock.sim_s += sum(p.seconds for p in out)
         return out
 
-    async def expand(self, pairs: Sequence[Pair]) -> list[Expansion]:
+    async def expand(self, pairs: Sequence[Pair]) -> list[Transition]:
         out = await self.world.expand(pairs)
         self.clock.sim_s += sum(e.seconds for e in out)
         return out
@@ -110,4 +107,4 @@ class _Policy:
 
 def timed_agents(agents: Agents, clock: Clock) -> Agents:
     """The same agents, adding the seconds of every call (cancelled ones included) to ``clock``."""
-    return Agents(_Verifier(agents, clock), _Answerer(agents, clock), _Policy(agents, clock))
+    return Agents(_Verifier(agents, clock), _Answerer(agents, clock), _Policy(agents, clock), needs=agents.needs)

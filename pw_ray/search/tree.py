@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from pw_ray.agents.base import View
+from pw_ray.world.actions import Action
 from pw_ray.world.observation import Observation
 
 
@@ -15,7 +16,7 @@ class Node:
 
     id: int
     parent: Node | None
-    action: str | None
+    action: Action | None
     depth: int
     state: bytes
     key: str
@@ -28,8 +29,8 @@ class Node:
     """Why it was not considered: ``duplicate`` (same world as a sibling or an ancestor)."""
     twin: Node | None = field(default=None, repr=False)
     """For a duplicate: the node whose world it repeats."""
-    actions: list[str] = field(default_factory=list)
-    """Executable actions, filled when the node is kept."""
+    actions: tuple[Action, ...] = ()
+    """Executable actions (from its transition)."""
     thumbnail: bytes = field(default=b"", repr=False)
     """A small JPEG of its observation, kept past ``release`` (``search.thumbnails``; empty when off)."""
 
@@ -42,12 +43,14 @@ class Node:
             node = node.parent
         return chain[::-1]
 
-    def action_path(self) -> tuple[str, ...]:
+    def action_path(self) -> tuple[Action, ...]:
         return tuple(n.action for n in self.route() if n.action is not None)
 
     def view(self) -> View:
         assert self.observation is not None, f"node {self.id} has released its images"
-        return View(actions=self.action_path(), observation=self.observation, frames=self.frames)
+        # agents still take action names (their prompts' boundary)
+        names = tuple(a.name for a in self.action_path())
+        return View(actions=names, observation=self.observation, frames=self.frames)
 
     def release(self) -> None:
         self.observation = None
@@ -57,7 +60,7 @@ class Node:
         return {
             "id": self.id,
             "parent": self.parent.id if self.parent else None,
-            "action": self.action,
+            "action": self.action.name if self.action is not None else None,
             "depth": self.depth,
             "rank": self.rank,
             "kept": self.kept,

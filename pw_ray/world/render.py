@@ -1,5 +1,19 @@
 """Offscreen rendering of the agent camera: RGB, depth and registry-labelled segmentation.
 
+rgb and depth come from one render pass (``mjr_readPixels`` reads both buffers); segmentation,
+which draws every geom in a flat id colour, is a second pass made only when it is asked for.
+
+Why a frame with depth is rendered without multisampling: MuJoCo draws a normal frame into a
+multisampled buffer (``vis.quality.offsamples``, 4 by default) and resolves it before reading.
+Colour is resolved by averaging the samples, depth by taking one sample, which lies off the pixel
+centre: on a slanted surface that depth is up to ~1 cm off at 1.6 m, and at a silhouette it can
+belong to the other surface. ``mujoco.Renderer``'s depth mode sidesteps this by rendering in
+segmentation mode, which disables multisampling, so its depth is the pixel-centre depth. A frame
+whose depth is read is therefore rendered in a context without multisampling: its depth is bit
+for bit the depth mode's (same buffer values, same conversion), and its rgb, depth and
+segmentation all describe the surface at each pixel's centre. An rgb-only frame (what a VLM
+sees) keeps multisampling, as before.
+
 A MuJoCo renderer is bound to the thread that created it, so a :class:`SceneRenderer` must be
 used and closed on one thread (a simulator actor is a single-threaded process).
 """
@@ -8,51 +22,140 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+from mujoco import gl_context
 
 from pw_ray.config import RenderConfig
 from pw_ray.errors import RenderError
 from pw_ray.world.camera import CameraPose
-from pw_ray.world.observation import Observation, SeenObject
+from pw_ray.world.imaging import encode_jpeg, encode_png, encode_thumbnail
+from pw_ray.world.observation import EncodedImage, Needs, Observation, SeenObject
 from pw_ray.world.scene import Scene
 
 
+class _Context:
+    """One GL context, MuJoCo render context and scene for one model (what ``mujoco.Renderer``
+    holds), with or without multisampling."""
+
+    def __init__(
+        self, model: mujoco.MjModel, width: int, height: int, *, multisample: bool, config: RenderConfig
+    ) -> None:
+        self.width, self.height = width, height
+        self.rect = mujoco.MjrRect(0, 0, width, height)
+        self.scene = mujoco.MjvScene(model=model, maxgeom=10000)
+        self.option = mujoco.MjvOption()
+        self.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = config.shadows
+        self.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = config.reflections
+        self.gl = gl_context.GLContext(width, height) if gl_context.GLContext is not None else None
+        if self.gl is not None:
+            self.gl.make_current()
+        samples = model.vis.quality.offsamples
+        if not multisample:  # read when the context is made; the model is left as it was
+            model.vis.quality.offsamples = 0
+        try:
+            self.mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        finally:
+            model.vis.quality.offsamples = samples
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
+        self.mjr.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR  # reversed z, as mujoco.Renderer
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+
+    def render(
+        self, model: mujoco.MjModel, data: mujoco.MjData, camera_id: int, *, depth: bool, segment: bool
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """One pass: the rgb (or segment-id colours) and, if asked, the metric depth, top row first."""
+        if self.gl is not None:
+            self.gl.make_current()
+        self.camera.fixedcamid = camera_id
+        mujoco.mjv_updateScene(
+            model, data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL.value, self.scene
+        )
+        flags = self.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = segment
+        flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = segment
+        rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        raw = np.empty((self.height, self.width), dtype=np.float32) if depth else None
+        try:
+            mujoco.mjr_render(self.rect, self.scene, self.mjr)
+            mujoco.mjr_readPixels(rgb, raw, self.rect, self.mjr)
+        finally:
+            flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = False
+            flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = False
+        metric = (
+            None if raw is None else _metric_depth(model, raw, orthographic=bool(self.scene.camera[0].orthographic))
+        )
+        if self.gl is not None:  # EGL and OSMesa read bottom row first
+            rgb = np.flipud(rgb)
+            metric = None if metric is None else np.flipud(metric)
+        return np.ascontiguousarray(rgb), None if metric is None else np.ascontiguousarray(metric)
+
+    def close(self) -> None:
+        if self.gl is not None:
+            with self.gl.as_current():
+                self.mjr.free()
+            self.gl.free()
+            self.gl = None
+        else:
+            self.mjr.free()
+
+
+def _metric_depth(model: mujoco.MjModel, raw: np.ndarray, *, orthographic: bool) -> np.ndarray:
+    """Depth buffer values -> metres, exactly as ``mujoco.Renderer`` converts them (float32
+    frustum constants as glFrustum has them, reversed z, float64 arithmetic, float32 result)."""
+    extent = model.stat.extent
+    znear = np.float32(model.vis.map.znear * extent)
+    zfar = np.float32(model.vis.map.zfar * extent)
+    z = raw.astype(np.float64)
+    if orthographic:
+        z = zfar - z * (zfar - znear)
+    else:
+        c = -(zfar + znear) / (zfar - znear)
+        d = -(np.float32(2) * zfar * znear) / (zfar - znear)
+        c = np.float32(-0.5) * c - np.float32(0.5)
+        d = np.float32(-0.5) * d
+        z = d / (z + c)
+    return z.astype(np.float32)
+
+
 class SceneRenderer:
-    """One mujoco.Renderer for one scene, created lazily and closed explicitly."""
+    """Render contexts for one scene, created lazily (one with multisampling for rgb-only frames,
+    one without for frames with depth or segmentation) and closed explicitly."""
 
     def __init__(self, scene: Scene, config: RenderConfig) -> None:
         self._scene = scene
         self._config = config
-        self._renderer: mujoco.Renderer | None = None
+        self._contexts: dict[bool, _Context] = {}
+        self.passes = 0
+        """Render passes made so far (for the benchmarks)."""
 
-    def _ensure(self) -> mujoco.Renderer:
-        if self._renderer is None:
+    def _context(self, multisample: bool) -> _Context:
+        ctx = self._contexts.get(multisample)
+        if ctx is None:
             cfg = self._config
             try:
-                renderer = mujoco.Renderer(self._scene.model, height=cfg.height, width=cfg.width)
+                ctx = _Context(self._scene.model, cfg.width, cfg.height, multisample=multisample, config=cfg)
             except Exception as exc:  # mujoco raises ValueError / RuntimeError / GL errors
                 raise RenderError(
                     f"cannot create a {cfg.width}x{cfg.height} renderer for scene {self._scene.name!r} "
                     f"(is MUJOCO_GL=egl and Mesa's EGL installed?): {exc}"
                 ) from exc
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = cfg.shadows
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = cfg.reflections
-            self._renderer = renderer
-        return self._renderer
+            self._contexts[multisample] = ctx
+        return ctx
 
-    def render(self, data: mujoco.MjData, camera: CameraPose, channels: tuple[str, ...]) -> Observation:
-        renderer = self._ensure()
-        renderer.update_scene(data, camera=self._scene.camera_id)
-        rgb = renderer.render().copy()
-        depth = seg = None
-        if "depth" in channels:
-            renderer.enable_depth_rendering()
-            depth = renderer.render().copy()
-            renderer.disable_depth_rendering()
-        if "segmentation" in channels:
-            renderer.enable_segmentation_rendering()
-            raw = renderer.render()
-            renderer.disable_segmentation_rendering()
-            seg = self._labels(raw)
+    def render(self, data: mujoco.MjData, camera: CameraPose, needs: Needs) -> Observation:
+        """What ``needs`` asks for of the current data, seen from the agent camera."""
+        model, cam = self._scene.model, self._scene.camera_id
+        want_depth = "depth" in needs.channels
+        want_seg = "segmentation" in needs.channels
+        # multisampled only when no per-pixel channel must agree with the rgb (see the module doc)
+        ctx = self._context(multisample=not (want_depth or want_seg))
+        rgb, depth = ctx.render(model, data, cam, depth=want_depth, segment=False)
+        self.passes += 1
+        seg = None
+        if want_seg:
+            ids, _ = ctx.render(model, data, cam, depth=False, segment=True)
+            self.passes += 1
+            seg = self._labels(ctx, ids)
         seen = {}
         if seg is not None:
             present = np.flatnonzero(np.bincount(seg.ravel(), minlength=len(self._scene.labels)))
@@ -60,24 +163,40 @@ class SceneRenderer:
                 if index:
                     spec = self._scene.objects[self._scene.labels[index]].spec
                     seen[spec.name] = SeenObject(category=spec.category, display_name=spec.display_name)
+        image = None
+        if needs.image == "jpeg":
+            image = EncodedImage(encode_jpeg(rgb, needs.quality), "image/jpeg")
+        elif needs.image == "png":
+            image = EncodedImage(encode_png(rgb), "image/png")
         return Observation(
-            rgb=rgb,
-            camera=camera,
-            labels=self._scene.labels,
-            depth=depth,
-            segmentation=seg,
-            fovy=float(self._scene.model.cam_fovy[self._scene.camera_id]),
-            seen=seen,
+            rgb if "rgb" in needs.channels else None,
+            camera,
+            self._scene.labels,
+            depth,
+            seg,
+            float(model.cam_fovy[cam]),
+            seen,
+            image=image,
+            thumbnail=encode_thumbnail(rgb, needs.thumbnail) if needs.thumbnail else b"",
         )
 
-    def _labels(self, raw: np.ndarray) -> np.ndarray:
-        ids, types = raw[..., 0], raw[..., 1]
-        is_geom = (types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
-        out = np.zeros(ids.shape, dtype=np.uint16)
-        out[is_geom] = self._scene.geom_label[ids[is_geom]]
-        return out
+    def _labels(self, ctx: _Context, colours: np.ndarray) -> np.ndarray:
+        """Registry labels from a segmentation pass's id colours (as ``mujoco.Renderer`` decodes
+        them: colour = segid + 1, 0 is background)."""
+        segid = (
+            colours[..., 0].astype(np.int64)
+            + (colours[..., 1].astype(np.int64) << 8)
+            + (colours[..., 2].astype(np.int64) << 16)
+        )
+        scene = ctx.scene
+        lut = np.zeros(scene.ngeom + 1, dtype=np.uint16)
+        geom_type = int(mujoco.mjtObj.mjOBJ_GEOM)
+        for g in scene.geoms[: scene.ngeom]:
+            if g.segid != -1 and g.objtype == geom_type and g.objid >= 0:
+                lut[g.segid + 1] = self._scene.geom_label[g.objid]
+        return lut[np.minimum(segid, scene.ngeom)]
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for ctx in self._contexts.values():
+            ctx.close()
+        self._contexts.clear()

@@ -16,7 +16,7 @@ from __future__ import annotations
 import hashlib
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -28,7 +28,7 @@ from pw_ray.config import RunConfig, WorldConfig
 from pw_ray.errors import ActionNotExecutable, ConfigError, PwRayError
 from pw_ray.world.actions import CAMERA_KINDS, PHYSICAL_KINDS, PUSH_DIRECTIONS, Action, Kind, camera_actions
 from pw_ray.world.camera import CameraPose
-from pw_ray.world.observation import Observation
+from pw_ray.world.observation import Needs, Observation
 from pw_ray.world.render import SceneRenderer
 from pw_ray.world.scene import (
     NEAR_PLANE_ASPECT,
@@ -42,6 +42,9 @@ from pw_ray.world.scene import (
 )
 from pw_ray.world.sight import SightGrid
 from pw_ray.world.state import SIGNATURE, Interaction, WorldState, decode_state
+from pw_ray.world.transition import ObjectState, StepInfo, Transition
+
+__all__ = ["ObjectState", "SceneSource", "Simulator", "StepInfo", "Transition", "parse_allowed"]
 
 
 class SceneSource(Protocol):
@@ -51,37 +54,6 @@ class SceneSource(Protocol):
     def allowed_actions(self) -> Sequence[str] | None: ...
 
     def load_scene(self, config: WorldConfig) -> Scene: ...
-
-
-@dataclass(frozen=True)
-class ObjectState:
-    """Pose of a registry object after a transition."""
-
-    pos: tuple[float, float, float]
-    quat: tuple[float, float, float, float]
-    held: bool = False
-
-
-@dataclass(frozen=True)
-class StepInfo:
-    """What a transition did besides the images."""
-
-    action: str | None
-    objects: Mapping[str, ObjectState]
-    settle_steps: int = 0
-    at_rest: bool = True
-    sim_time: float = 0.0
-
-
-@dataclass(frozen=True, eq=False)
-class Transition:
-    """Result of :meth:`Simulator.reset` or :meth:`Simulator.step`."""
-
-    state: bytes
-    observation: Observation
-    info: StepInfo
-    frames: tuple[Observation, ...] = field(default=())
-    """Intermediate frames of a physical action (the last is the post-action observation)."""
 
 
 def parse_allowed(allowed: Iterable[str] | None) -> frozenset[Kind]:
@@ -184,14 +156,24 @@ class Simulator:
 
     # -- public API ------------------------------------------------------------------------
 
-    def reset(self) -> Transition:
+    @property
+    def needs(self) -> Needs:
+        """What :meth:`step` renders when not told: ``world.render.channels``, raw."""
+        return Needs(channels=self.config.render.channels)
+
+    @property
+    def render_passes(self) -> int:
+        """Render passes made so far."""
+        return self._renderer.passes
+
+    def reset(self, needs: Needs | None = None) -> Transition:
         """The scene's initial state, settled to rest, and the start view."""
         mujoco.mj_resetData(self.model, self.data)
         p = self.scene.start_camera
         self._set_camera(p)
-        _, steps, at_rest = self._settle(None, p, keep_frames=False)
+        _, steps, at_rest = self._settle(None, p, None)
         ws = self._capture(Interaction(), p)
-        return self._transition(ws, None, steps=steps, at_rest=at_rest)
+        return self._transition(ws, None, needs or self.needs, steps=steps, at_rest=at_rest)
 
     def restore(self, state: bytes) -> WorldState:
         """Load ``state`` into this simulator's MjData (validated) and run ``mj_forward``."""
@@ -200,34 +182,40 @@ class Simulator:
         mujoco.mj_forward(self.model, self.data)
         return ws
 
-    def observe(self, state: bytes) -> Observation:
+    def observe(self, state: bytes, needs: Needs | None = None) -> Observation:
         """Render ``state`` without acting."""
         ws = self.restore(state)
-        return self._renderer.render(self.data, ws.p, self.config.render.channels)
+        return self._renderer.render(self.data, ws.p, needs or self.needs)
 
     def actions(self, state: bytes) -> list[Action]:
         """The executable actions in ``state``, in a stable order (camera first)."""
-        ws = self.restore(state)
-        return [a for a in self._candidates() if self._why_not(ws, a) is None]
+        return list(self._executable(self.restore(state)))
 
-    def step(self, state: bytes, action: Action | str) -> Transition:
-        """Restore ``state``, apply ``action``, settle the physics and render the child."""
-        name, child, frames, steps, at_rest, physical = self._act(state, action, render_frames=True)
-        return self._transition(child, name, physical=physical, frames=frames, steps=steps, at_rest=at_rest)
+    def step(self, state: bytes, action: Action | str, needs: Needs | None = None) -> Transition:
+        """Restore ``state``, apply ``action``, settle the physics and render the child.
 
-    def advance(self, state: bytes, action: Action | str) -> tuple[bytes, StepInfo]:
-        """Like :meth:`step` but without rendering: the child state and what happened.
+        ``needs`` says what to render and ship (default :attr:`needs`); the intermediate frames of
+        a physical action are kept when ``needs.frames`` is set.
+        """
+        needs = needs or self.needs
+        act, child, frames, steps, at_rest = self._act(state, action, needs if needs.frames else None)
+        return self._transition(child, act, needs, frames=frames, steps=steps, at_rest=at_rest)
+
+    def advance(self, state: bytes, action: Action | str) -> Transition:
+        """Like :meth:`step` but without rendering (its ``observation`` is ``None``).
 
         Cheap enough to find duplicate worlds before paying for their images; :meth:`step` on the
         same inputs gives the same child bytes.
         """
-        name, child, _, steps, at_rest, _ = self._act(state, action, render_frames=False)
-        return child.encode(self.scene.fingerprint), self._info(child, name, steps, at_rest)
+        act, child, _, steps, at_rest = self._act(state, action, None)
+        return self._transition(child, act, None, steps=steps, at_rest=at_rest)
 
     def _act(
-        self, state: bytes, action: Action | str, *, render_frames: bool
-    ) -> tuple[str, WorldState, list[Observation], int, bool, bool]:
-        """Restore, check the preconditions, act and settle: (name, child, frames, steps, at rest, physical)."""
+        self, state: bytes, action: Action | str, frame_needs: Needs | None
+    ) -> tuple[Action, WorldState, list[Observation], int, bool]:
+        """Restore, check the preconditions, act and settle: (action, child, frames, steps, at rest).
+
+        Frames are rendered only for a physical action and only with ``frame_needs``."""
         if not isinstance(action, Action):
             action = Action.parse(action)  # names a non-string (e.g. None) in an ActionParseError
         ws = self.restore(state)
@@ -239,26 +227,26 @@ class Simulator:
             assert p is not None  # _why_not checked it
             self._set_camera(p)
             mujoco.mj_forward(self.model, self.data)
-            return action.name, self._capture(ws.z, p), [], 0, True, False
+            return action, self._capture(ws.z, p), [], 0, True
         z = self._apply_physical(ws, action)
-        frames, steps, at_rest = self._settle(z.held, ws.p, keep_frames=render_frames)
-        return action.name, self._capture(z, ws.p), frames, steps, at_rest, True
+        frames, steps, at_rest = self._settle(z.held, ws.p, frame_needs)
+        return action, self._capture(z, ws.p), frames, steps, at_rest
 
     def world_key(self, state: bytes) -> str:
         """Identity of the world in ``state`` regardless of simulated time: two states with the
-        same key look and behave the same (e.g. after ``turn_left`` then ``turn_right``)."""
-        ws = self.decode(state)
-        s = ws.s.copy()
-        s[0] = 0.0  # mjSTATE_TIME comes first in the signature
-        digest = hashlib.sha256(s.tobytes())
-        digest.update(msgpack.packb([ws.z.to_dict(), ws.p.to_dict()], use_bin_type=True))
-        return digest.hexdigest()[:32]
+        same key look and behave the same (e.g. after ``turn_left`` then ``turn_right``).
+        Transitions carry it already (``Transition.key``)."""
+        return _world_key(self.decode(state))
 
     def decode(self, state: bytes) -> WorldState:
         """Decode and validate ``state`` without touching the simulator."""
         return decode_state(state, self.scene.fingerprint, self._state_size, self.scene.objects)
 
     # -- internals -------------------------------------------------------------------------
+
+    def _executable(self, ws: WorldState) -> tuple[Action, ...]:
+        """The actions executable in ``ws``, which is loaded in ``data`` with kinematics up to date."""
+        return tuple(a for a in self._candidates() if self._why_not(ws, a) is None)
 
     def _candidates(self) -> list[Action]:
         out = [a for a in camera_actions() if a.kind in self.allowed]
@@ -498,11 +486,18 @@ class Simulator:
         self.data.qvel[obj.dof_adr : obj.dof_adr + 6] = 0.0
 
     def _settle(
-        self, held: str | None, camera: CameraPose, *, keep_frames: bool = True
+        self, held: str | None, camera: CameraPose, frame_needs: Needs | None
     ) -> tuple[list[Observation], int, bool]:
-        """Step until at rest (or the cap), keeping evenly spaced frames; ends with mj_forward."""
+        """Step until at rest (or the cap), keeping evenly spaced frames rendered with
+        ``frame_needs`` (none when ``None``); ends with mj_forward."""
         cfg = self.config.settle
-        channels = self.config.render.frame_channels
+        keep_frames = frame_needs is not None
+        if frame_needs is not None:
+            # frames carry the run's channels that world.render.frame_channels allows, no thumbnail
+            kept = tuple(c for c in frame_needs.channels if c in self.config.render.frame_channels)
+            if not kept and frame_needs.image == "none":
+                kept = ("rgb",)  # a frame shows at least its rgb
+            frame_needs = replace(frame_needs, channels=kept, thumbnail=0)
         held_obj = self.scene.object(held) if held else None
         if held_obj is not None:
             self._park(held_obj)
@@ -529,7 +524,8 @@ class Simulator:
                     stride *= 2
                 if steps % stride == 0:
                     mujoco.mj_forward(self.model, self.data)
-                    frames.append((steps, self._renderer.render(self.data, camera, channels)))
+                    assert frame_needs is not None
+                    frames.append((steps, self._renderer.render(self.data, camera, frame_needs)))
         mujoco.mj_forward(self.model, self.data)
         return [f for _, f in frames], steps, at_rest
 
@@ -545,40 +541,44 @@ class Simulator:
         }
         return WorldState(s=s, z=z, p=p, omega=omega)
 
-    def _info(self, ws: WorldState, action: str | None, steps: int, at_rest: bool) -> StepInfo:
-        objects = {
-            name: ObjectState(
-                pos=(pose[0], pose[1], pose[2]), quat=(pose[3], pose[4], pose[5], pose[6]), held=name == ws.z.held
-            )
-            for name, pose in ws.omega.items()
-        }
-        return StepInfo(
-            action=action, objects=objects, settle_steps=steps, at_rest=at_rest, sim_time=float(self.data.time)
-        )
-
     def _transition(
         self,
         ws: WorldState,
-        action: str | None,
+        action: Action | None,
+        needs: Needs | None,
         *,
-        physical: bool = False,
         frames: Sequence[Observation] = (),
         steps: int = 0,
         at_rest: bool = True,
     ) -> Transition:
-        obs = self._renderer.render(self.data, ws.p, self.config.render.channels)
+        """The transition to ``ws`` (loaded in ``data``), rendered with ``needs`` unless ``None``."""
+        obs = None if needs is None else self._renderer.render(self.data, ws.p, needs)
         objects = {
             name: ObjectState(
                 pos=(pose[0], pose[1], pose[2]), quat=(pose[3], pose[4], pose[5], pose[6]), held=name == ws.z.held
             )
             for name, pose in ws.omega.items()
         }
+        name = action.name if action is not None else None
         info = StepInfo(
-            action=action, objects=objects, settle_steps=steps, at_rest=at_rest, sim_time=float(self.data.time)
+            action=name, objects=objects, settle_steps=steps, at_rest=at_rest, sim_time=float(self.data.time)
         )
+        physical = action is not None and not action.is_camera
         return Transition(
             state=ws.encode(self.scene.fingerprint),
+            key=_world_key(ws),
+            actions=self._executable(ws),
             observation=obs,
             info=info,
-            frames=(*frames, obs) if physical else (),
+            frames=(*frames, obs) if physical and obs is not None and needs is not None and needs.frames else (),
+            action=action,
         )
+
+
+def _world_key(ws: WorldState) -> str:
+    """See :meth:`Simulator.world_key`; from the decoded state in hand."""
+    s = ws.s.copy()
+    s[0] = 0.0  # mjSTATE_TIME comes first in the signature
+    digest = hashlib.sha256(s.tobytes())
+    digest.update(msgpack.packb([ws.z.to_dict(), ws.p.to_dict()], use_bin_type=True))
+    return digest.hexdigest()[:32]

@@ -24,9 +24,10 @@ from pw_ray.bench.results import FAILURES, LOCK, RESULTS
 from pw_ray.cli import main
 from pw_ray.errors import BenchError, RenderError, RunLockedError
 from pw_ray.overrides import select_variants
-from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
+from pw_ray.search.interfaces import Pair, TaskWorld, Transition
 from pw_ray.tasks import load_tasks
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.world.observation import Needs
 from tests.faults.helpers import break_scene, config, export, keys, write_config
 
 IDS = ("occlusion-000", "occlusion-001", "counting-000")
@@ -43,18 +44,15 @@ class _FailsDeep:
     def renders(self) -> int:
         return self._world.renders
 
-    async def reset(self) -> Expansion:
+    async def reset(self) -> Transition:
         root = await self._world.reset()
         self._deep[root.state] = 0
         return root
 
-    async def actions(self, states: Sequence[bytes]) -> list[list[str]]:
-        return await self._world.actions(states)
-
-    async def probe(self, pairs: Sequence[Pair]) -> list[Probe]:
+    async def probe(self, pairs: Sequence[Pair]) -> list[Transition]:
         return await self._world.probe(pairs)
 
-    async def expand(self, pairs: Sequence[Pair]) -> list[Expansion]:
+    async def expand(self, pairs: Sequence[Pair]) -> list[Transition]:
         if max(self._deep.get(s, 0) for s, _ in pairs) + 1 >= self._depth:
             raise RenderError(f"injected fault at depth {self._depth}\n\x1b[31msecond line\x1b[0m")
         out = await self._world.expand(pairs)
@@ -73,8 +71,8 @@ class _FaultyClient(ParallelWorld):
         super().__init__(cfg)  # type: ignore[arg-type]
         self.task_id = task_id
 
-    def _world(self, task: TaskRecord) -> TaskWorld:
-        world = super()._world(task)
+    def _world(self, task: TaskRecord, needs: Needs) -> TaskWorld:
+        world = super()._world(task, needs)
         return _FailsDeep(world, 2) if task.id == self.task_id else world
 
 

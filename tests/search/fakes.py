@@ -9,11 +9,26 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from pw_ray.agents.base import ActiveReply, AnswerReply, Candidate, Question, View
-from pw_ray.search.interfaces import Agents, Expansion, Pair, Probe
+from pw_ray.search.interfaces import Agents, Pair, Transition
+from pw_ray.world.actions import Action, Kind
 from pw_ray.world.camera import CameraPose
 from pw_ray.world.observation import Observation
 
 CANCELS = {("l", "r"), ("r", "l")}
+
+
+def act(letter: str) -> Action:
+    """The fake world's action ``letter`` (a real Action; its object is the letter)."""
+    return Action(Kind.PICK_UP, obj=letter)
+
+
+def letter(name: str) -> str:
+    """The letter of a fake action's name (``pick_up a`` -> ``a``)."""
+    return name.split()[-1]
+
+
+def letters(names: Sequence[str]) -> tuple[str, ...]:
+    return tuple(letter(n) for n in names)
 
 
 def path_of(state: bytes) -> tuple[str, ...]:
@@ -51,20 +66,24 @@ class FakeWorld:
     def renders(self) -> int:
         return self._renders
 
-    async def reset(self) -> Expansion:
+    def _actions(self, state: bytes) -> tuple[Action, ...]:
+        return tuple(act(x) for x in self.actions_of(path_of(state)))
+
+    async def reset(self) -> Transition:
         self._renders += 1
-        return Expansion(None, b"root", "", image(()))
+        return Transition(b"root", "", self._actions(b"root"), image(()))
 
-    async def actions(self, states: Sequence[bytes]) -> list[list[str]]:
-        return [self.actions_of(path_of(s)) for s in states]
+    def _child(self, state: bytes, action: Action) -> bytes:
+        return state + b"/" + letter(action.name).encode()
 
-    def _child(self, state: bytes, action: str) -> bytes:
-        return state + b"/" + action.encode()
+    async def probe(self, pairs: Sequence[Pair]) -> list[Transition]:
+        out = []
+        for s, a in pairs:
+            child = self._child(s, a)
+            out.append(Transition(child, "/".join(canonical(path_of(child))), self._actions(child)))
+        return out
 
-    async def probe(self, pairs: Sequence[Pair]) -> list[Probe]:
-        return [Probe(self._child(s, a), "/".join(canonical((*path_of(s), a)))) for s, a in pairs]
-
-    async def expand(self, pairs: Sequence[Pair]) -> list[Expansion]:
+    async def expand(self, pairs: Sequence[Pair]) -> list[Transition]:
         if self.delay:
             await asyncio.sleep(self.delay)
         self.expand_calls.append(list(pairs))
@@ -75,7 +94,7 @@ class FakeWorld:
             if self.plant_on_replay == path and sum(p == (s, a) for call in self.expand_calls for p in call) == 2:
                 child = child + b"!"  # the replay differs from the candidate
             self._renders += 1
-            out.append(Expansion(a, child, "/".join(canonical(path)), image(path)))
+            out.append(Transition(child, "/".join(canonical(path)), self._actions(child), image(path), action=a))
         return out
 
 
@@ -87,8 +106,8 @@ class ScriptedVerifier:
         self.calls: list[list[tuple[str, ...]]] = []
 
     async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
-        self.calls.append([c.view.actions for c in candidates])
-        return [c.id for c in sorted(candidates, key=lambda c: self.key(c.view.actions))]  # type: ignore[arg-type, return-value]
+        self.calls.append([letters(c.view.actions) for c in candidates])
+        return [c.id for c in sorted(candidates, key=lambda c: self.key(letters(c.view.actions)))]  # type: ignore[arg-type, return-value]
 
 
 class ScriptedAnswerer:
@@ -104,7 +123,7 @@ class ScriptedAnswerer:
     async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
         if self.delay:
             await asyncio.sleep(self.delay)
-        self.routes.append([v.actions for v in route])
+        self.routes.append([letters(v.actions) for v in route])
         self.forces.append(force)
         answer, confidence = self.script[min(len(self.routes), len(self.script)) - 1]
         return AnswerReply(answer, confidence, "scripted")

@@ -9,12 +9,12 @@ from pw_ray.config import ActiveConfig
 from pw_ray.search.baselines import active, passive
 from pw_ray.tasks.answers import score
 
-from .fakes import FakeWorld, ScriptedAnswerer, ScriptedPolicy, ScriptedVerifier, agents
+from .fakes import FakeWorld, ScriptedAnswerer, ScriptedPolicy, ScriptedVerifier, act, agents, letters
 from .test_parallel_world import TASK
 
 
 def move(action: str, answer: str = "unknown", confidence: float = 0.0) -> ActiveReply:
-    return ActiveReply(action, "", answer, confidence)
+    return ActiveReply(action if action == "stop" else act(action).name, "", answer, confidence)
 
 
 def test_passive_answers_from_the_start_view_only() -> None:
@@ -37,14 +37,16 @@ def test_active_stops_on_confidence_only_after_min_steps() -> None:
     policy = ScriptedPolicy([move("a", "pencil", 0.9), move("b", "pencil", 0.9), move("c", "pencil", 0.9)])
     cfg = ActiveConfig(min_steps=2, threshold=0.8)
     result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), ScriptedAnswerer([]), policy), cfg))
-    assert result.route == ["a", "b"] and result.stats.stop_reason == "confident" and score(TASK, result.parsed)
+    assert (
+        letters(result.route) == ("a", "b") and result.stats.stop_reason == "confident" and score(TASK, result.parsed)
+    )
 
 
 def test_active_stop_action_budget_and_forced_final_choice() -> None:
     answerer = ScriptedAnswerer([("straw", 0.1)])
     stop = ScriptedPolicy([move("a"), move("stop", "not sure")])
     result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, stop), ActiveConfig()))
-    assert result.stats.stop_reason == "stop" and result.route == ["a"]
+    assert result.stats.stop_reason == "stop" and letters(result.route) == ("a",)
     assert answerer.routes == [[(), ("a",)]]  # the last answer abstained: one forced choice over the history
     assert answerer.forces == [True] and result.forced
     assert result.answer == "straw" and score(TASK, result.parsed) is False

@@ -14,7 +14,7 @@ from pw_ray.search.schedule import width
 from pw_ray.tasks import TaskRecord
 from pw_ray.tasks.answers import score
 
-from .fakes import FakeWorld, ScriptedAnswerer, ScriptedVerifier, agents, path_of
+from .fakes import FakeWorld, ScriptedAnswerer, ScriptedVerifier, agents, letter, letters, path_of
 
 TASK = TaskRecord(
     id="q1",
@@ -73,7 +73,7 @@ def test_answer_sees_one_view_per_depth_of_the_current_top_route() -> None:
     for route in answerer.routes:
         assert [len(p) for p in route] == list(range(len(route)))  # one observation per depth
         assert all(route[i + 1][:i] == route[i][:i] for i in range(len(route) - 1))  # one chain
-    assert result.route == list(answerer.routes[-1][-1])
+    assert letters(result.route) == answerer.routes[-1][-1]
 
 
 def test_stop_rule_is_strict_and_needs_a_valid_answer() -> None:
@@ -126,23 +126,23 @@ def test_replay_verify_catches_a_planted_mismatch() -> None:
     world.plant_on_replay = ("a",)
     result = run(SearchConfig(max_steps=1, replay="verify"), world, ScriptedVerifier(), ScriptedAnswerer(LOW))
     assert result.stats.replay_mismatches == 1
-    assert "replay of 'a' gave a different state" in result.replay_faults[0]
+    assert "replay of 'pick_up a' gave a different state" in result.replay_faults[0]
     quiet = FakeWorld()
     quiet.plant_on_replay = ("a",)
-    off = run(SearchConfig(max_steps=1, replay="off"), quiet, ScriptedVerifier(), ScriptedAnswerer(LOW))
+    off = run(SearchConfig(max_steps=1, replay="trust"), quiet, ScriptedVerifier(), ScriptedAnswerer(LOW))
     assert off.stats.replay_mismatches == 0 and len(quiet.expand_calls) == 1
 
 
 def test_duplicate_worlds_are_neither_rendered_nor_ranked() -> None:
     world = FakeWorld(lambda path: ["l", "r", "f"])
     verifier = ScriptedVerifier(lambda path: path)  # keeps 'f' last
-    cfg = SearchConfig(max_steps=2, schedule=ScheduleConfig(kind="fixed", fixed_k=3), replay="off")
+    cfg = SearchConfig(max_steps=2, schedule=ScheduleConfig(kind="fixed", fixed_k=3), replay="trust")
     result = run(cfg, world, verifier, ScriptedAnswerer(LOW))
     # step 2: l->r and r->l return to the root's world
     assert result.steps[1].duplicates == 2
     ranked = [p for call in verifier.calls for p in call]
     assert ("l", "r") not in ranked and ("r", "l") not in ranked
-    rendered = [path_of(s + b"/" + a.encode()) for call in world.expand_calls for s, a in call]
+    rendered = [path_of(s + b"/" + letter(a.name).encode()) for call in world.expand_calls for s, a in call]
     assert ("l", "r") not in rendered
     dupes = [n for n in result.nodes if n["pruned"] == "duplicate"]
     assert {n["duplicate_of"] for n in dupes} == {0} and result.stats.duplicates_pruned == 2

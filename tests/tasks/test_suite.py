@@ -459,7 +459,7 @@ def test_start_view_and_route_in_the_simulator(task: TaskRecord) -> None:
         start = root.observation.visible_pixels()
         state = root.state
         for name in w.route:
-            state, _ = sim.advance(state, name)
+            state = sim.advance(state, name).state
         last = sim.observe(state).visible_pixels()
         seen = set(sim.decode(state).z.seen)  # the world's own seen set, which gates physical actions
     assert not set(w.hidden) & set(start)
@@ -478,8 +478,8 @@ def test_only_the_answer_block_slides_down_the_ramp(task, world_config: WorldCon
     with Simulator.for_task(task, world_config) as sim:
         root = sim.reset()
         for block in ("block_1", "block_2"):
-            held, _ = sim.advance(root.state, f"pick_up {block}")
-            _, on_ramp = sim.advance(held, f"put {block} on slope")
+            held = sim.advance(root.state, f"pick_up {block}").state
+            on_ramp = sim.advance(held, f"put {block} on slope").info
             assert on_ramp.at_rest
             if on_ramp.objects[block].pos[2] < 0.8:  # back on the table top (0.75)
                 slid.append(sim.scene.objects[block].spec.display_name)

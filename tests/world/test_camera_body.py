@@ -117,7 +117,7 @@ def test_random_camera_walks_never_cross_or_enter_geometry(which: str, world_con
             choices = sorted(k.value for k in offered)
             moves = [c for c in choices if c.startswith("move_")]
             pick = moves if moves and rng.random() < 0.7 else choices
-            state, _ = sim.advance(state, str(rng.choice(pick)))
+            state = sim.advance(state, str(rng.choice(pick))).state
             positions.add(sim.decode(state).p.pos)
         # the walk went places (not a camera stuck in a corner)
         assert len(positions) >= 8, positions

@@ -94,7 +94,7 @@ def test_advance_and_step_write_the_same_seen_set(sim: Simulator) -> None:
     state = sim.reset().state
     for name in (*SEE_YELLOW_BLOCK, "pick_up yellow_block", "put back yellow_block"):
         stepped = sim.step(state, name).state
-        advanced, _ = sim.advance(state, name)
+        advanced = sim.advance(state, name).state
         assert stepped == advanced, name
         state = stepped
 
