@@ -29,6 +29,7 @@ import pw_ray
 from pw_ray.cluster.pool import SimulatorPool
 from pw_ray.cluster.world import RayWorld
 from pw_ray.config import PoolConfig, RenderConfig, WorldConfig
+from pw_ray.search.interfaces import Pair
 from pw_ray.tasks import TaskRecord
 from pw_ray.world import Simulator, builtin_scene
 
@@ -46,15 +47,15 @@ def tabletop_task() -> TaskRecord:
     )
 
 
-def candidates(task: TaskRecord, rounds: int) -> list[tuple[bytes, str]]:
+def candidates(task: TaskRecord, rounds: int) -> list[Pair]:
     with Simulator.for_task(task, WORLD) as sim:
         root = sim.reset().state
         parents = [root] + [sim.step(root, a).state for a in ("turn_left", "move_up", "pick_up red_cube")]
-        pairs = [(p, a.name) for p in parents for a in sim.actions(p)]
+        pairs = [(p, a) for p in parents for a in sim.actions(p)]
     return pairs * rounds
 
 
-def raw_rate(task: TaskRecord, pairs: list[tuple[bytes, str]]) -> float:
+def raw_rate(task: TaskRecord, pairs: list[Pair]) -> float:
     with Simulator.for_task(task, WORLD) as sim:
         sim.step(*pairs[0])  # warm: compile, renderer
         start = time.perf_counter()
@@ -63,7 +64,7 @@ def raw_rate(task: TaskRecord, pairs: list[tuple[bytes, str]]) -> float:
         return len(pairs) / (time.perf_counter() - start)
 
 
-def pool_rate(task: TaskRecord, pairs: list[tuple[bytes, str]], actors: int) -> tuple[float, Counter[str]]:
+def pool_rate(task: TaskRecord, pairs: list[Pair], actors: int) -> tuple[float, Counter[str]]:
     pool = SimulatorPool(PoolConfig(actors=actors, batch_size=8, max_in_flight=2), WORLD)
     world = RayWorld(pool, task)
 

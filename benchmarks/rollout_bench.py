@@ -1,26 +1,28 @@
 """Rollouts against the machine's limit: a minimal MuJoCo loop, the Simulator and the pool, side by side.
 
 On the tabletop scene at 320x240 (no shadows), the same candidates (every executable action from
-the root and from a few of its children) are rolled out five ways in one run:
+the root and from a few of its children) are rolled out in one run:
 
 - minimal: straight against MuJoCo in this process, what a child costs at least: restore the
   integration state, the camera move (mocap pose) or the action's settle steps, ``mj_forward``,
   one render pass, JPEG encode;
-- simulator: the project's single-process ``Simulator.step`` (what an actor runs per candidate);
-- pool N=1 and N=2: ``RayWorld.expand`` over the Ray simulator pool.
+- simulator: the project's single-process ``Simulator.step`` with a VLM run's needs (rgb only,
+  JPEG encoded where rendered), and with the offline agents' needs (rgb, depth, segmentation);
+- pool N=1 and N=2: ``RayWorld.expand`` over the Ray simulator pool, with a VLM run's needs.
 
 It also prints the bytes that cross from an actor to the driver per camera and per physical
-child (the pickled expansion), the driver's CPU time per candidate while the pool works, and the
-Ray round trips (pool calls in sequence) per ParallelWorld search step. ``--throughput`` adds a
-``solve_many`` run over built-in questions on 2 actors: questions per hour and the driver's peak
-RSS after 16 and after 64 questions.
+child (the pickled transition) for VLM and for offline agents, the driver's CPU time per
+candidate while the pool works, and, per replay mode, the world round trips (world calls in
+sequence, each one a Ray round trip on the pool), renders and seconds per ParallelWorld search
+step. ``--throughput`` adds a ``solve_many`` run over built-in questions on 2 actors: questions
+per hour and the driver's peak RSS after 16 and after 64 questions.
 
 The goals it reports against (issue: rollouts near the machine's limit): pool N=2 at least 0.6 of
 twice the minimal loop, at most 64 KB per camera child for VLM agents, at most 0.5 ms of driver
 CPU per candidate, at most two round trips per step, and a driver RSS that does not grow with the
 number of questions beyond the results it returns.
 
-    python benchmarks/rollout_bench.py [--rounds 2] [--throughput]
+    python benchmarks/rollout_bench.py [--rounds 2] [--questions 4] [--throughput [--counts 16 64]]
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import os
 import pickle
 import resource
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -45,16 +48,25 @@ import numpy as np
 from pool_bench import tabletop_task
 
 import pw_ray
+from pw_ray.agents import build_agents
+from pw_ray.cluster.local import LocalWorld
 from pw_ray.cluster.pool import SimulatorPool
 from pw_ray.cluster.world import RayWorld
-from pw_ray.config import PoolConfig, RenderConfig, WorldConfig
+from pw_ray.config import PoolConfig, RenderConfig, SearchConfig, WorldConfig
+from pw_ray.search.interfaces import Pair, TaskWorld, Transition
+from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.tasks import TaskRecord
-from pw_ray.world import Simulator
+from pw_ray.world import Action, Simulator
 from pw_ray.world.imaging import encode_jpeg
+from pw_ray.world.observation import Needs
 from pw_ray.world.state import SIGNATURE
 
 WORLD = WorldConfig(render=RenderConfig(width=320, height=240, shadows=False))
 KB = 1024
+#: What a VLM run asks of each observation (the default provider settings: JPEG, quality 90).
+VLM = Needs(channels=(), image="jpeg", quality=90, frames=True)
+#: What the offline agents ask.
+OFFLINE = build_agents("offline").needs
 
 
 @dataclass(frozen=True)
@@ -62,37 +74,39 @@ class Case:
     """One candidate, with what the minimal loop needs precomputed (outside the timed region)."""
 
     parent: bytes
-    action: str
-    physical: bool
+    action: Action
     parent_s: np.ndarray
     """The parent's integration state."""
     camera_pos: np.ndarray
     camera_quat: np.ndarray
     settle_steps: int
 
+    @property
+    def physical(self) -> bool:
+        return not self.action.is_camera
+
 
 def cases(task: TaskRecord, rounds: int) -> list[Case]:
     out: list[Case] = []
     with Simulator.for_task(task, WORLD) as sim:
-        root = sim.reset().state
-        parents = [root]
+        root = sim.reset()
+        parents = [root.state]
         for name in ("turn_left", "move_up", "pick_up red_cube"):
-            if any(a.name == name for a in sim.actions(root)):
-                parents.append(sim.step(root, name).state)
+            if any(a.name == name for a in root.actions):
+                parents.append(sim.advance(root.state, name).state)
         for parent in parents:
             ws = sim.decode(parent)
             for action in sim.actions(parent):
-                child, info = sim.advance(parent, action)
-                pose = sim.decode(child).p
+                child = sim.advance(parent, action)
+                pose = sim.decode(child.state).p
                 out.append(
                     Case(
                         parent,
-                        action.name,
-                        not action.is_camera,
+                        action,
                         ws.s.copy(),
                         np.asarray(pose.pos, dtype=float),
                         np.asarray(pose.quat(), dtype=float),
-                        info.settle_steps,
+                        child.info.settle_steps,
                     )
                 )
     return out * rounds
@@ -129,27 +143,31 @@ def minimal_rate(task: TaskRecord, work: list[Case]) -> float:
         renderer.close()
 
 
-def simulator_rate(task: TaskRecord, work: list[Case]) -> float:
+def simulator_run(task: TaskRecord, work: list[Case], needs: Needs) -> tuple[float, dict[bool, list[int]]]:
+    """(candidates per second, pickled bytes of each child by physical/camera)."""
+    sizes: dict[bool, list[int]] = {True: [], False: []}
     with Simulator.for_task(task, WORLD) as sim:
-        sim.step(work[0].parent, work[0].action)  # warm
+        sim.step(work[0].parent, work[0].action, needs)  # warm
         start = time.perf_counter()
-        for case in work:
-            sim.step(case.parent, case.action)
-        return len(work) / (time.perf_counter() - start)
+        children = [sim.step(case.parent, case.action, needs) for case in work]
+        rate = len(work) / (time.perf_counter() - start)
+    for case, child in zip(work, children, strict=True):
+        sizes[case.physical].append(len(pickle.dumps(child, protocol=5)))
+    return rate, sizes
 
 
-def pool_run(task: TaskRecord, work: list[Case], actors: int) -> tuple[float, float, list[Any]]:
-    """(candidates per second, driver CPU ms per candidate, the expansions of the first round)."""
+def pool_run(task: TaskRecord, work: list[Case], actors: int) -> tuple[float, float]:
+    """(candidates per second, driver CPU ms per candidate), VLM needs."""
     pool = SimulatorPool(PoolConfig(actors=actors, batch_size=8, max_in_flight=2), WORLD)
-    world = RayWorld(pool, task)
-    pairs = [(c.parent, c.action) for c in work]
+    world = RayWorld(pool, task, VLM)
+    pairs: list[Pair] = [(c.parent, c.action) for c in work]
 
-    async def run() -> tuple[float, float, list[Any]]:
+    async def run() -> tuple[float, float]:
         await world.expand(pairs[: 2 * actors])  # warm every actor
         wall, cpu = time.perf_counter(), time.process_time()
-        out = await world.expand(pairs)
+        await world.expand(pairs)
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-        return len(pairs) / wall, 1000 * cpu / len(pairs), out
+        return len(pairs) / wall, 1000 * cpu / len(pairs)
 
     try:
         return asyncio.run(run())
@@ -158,9 +176,10 @@ def pool_run(task: TaskRecord, work: list[Case], actors: int) -> tuple[float, fl
 
 
 class CountingWorld:
-    """A TaskWorld that counts the pool calls the search makes, in sequence."""
+    """A TaskWorld that counts the world calls the search makes, in sequence (with speculation
+    off each is one Ray round trip on the pool: its batches go out together)."""
 
-    def __init__(self, inner: RayWorld) -> None:
+    def __init__(self, inner: TaskWorld) -> None:
         self.inner = inner
         self.calls = 0
 
@@ -168,42 +187,58 @@ class CountingWorld:
     def renders(self) -> int:
         return self.inner.renders
 
-    async def reset(self) -> Any:
+    async def reset(self) -> Transition:
         self.calls += 1
         return await self.inner.reset()
 
-    async def actions(self, states: Any) -> Any:
-        self.calls += 1
-        return await self.inner.actions(states)
-
-    async def probe(self, pairs: Any) -> Any:
+    async def probe(self, pairs: Sequence[Pair]) -> list[Transition]:
         self.calls += 1
         return await self.inner.probe(pairs)
 
-    async def expand(self, pairs: Any) -> Any:
+    async def expand(self, pairs: Sequence[Pair]) -> list[Transition]:
         self.calls += 1
         return await self.inner.expand(pairs)
 
 
-def round_trips_per_step() -> tuple[float, int]:
-    """Pool calls per search step of one offline ParallelWorld question (speculation off)."""
-    from pw_ray.agents import build_agents
-    from pw_ray.config import SearchConfig
-    from pw_ray.search.parallel_world import ParallelWorldSearch
-
-    task = pw_ray.load_tasks("builtin:mini")[0]
-    pool = SimulatorPool(PoolConfig(actors=2, batch_size=8, max_in_flight=2), WORLD)
-    world = CountingWorld(RayWorld(pool, task))
-    search = ParallelWorldSearch(SearchConfig(speculate=False, max_steps=4), build_agents("offline"))
-    try:
-        result = asyncio.run(search.solve(task, world))  # type: ignore[arg-type]
-    finally:
-        pool.shutdown()
-    steps = max(1, result.stats.steps)
-    return (world.calls - 1) / steps, steps  # the reset belongs to no step
+@dataclass
+class ReplayCost:
+    mode: str
+    steps: int = 0
+    trips: int = 0
+    renders: int = 0
+    seconds: float = 0.0
+    decisions: list[Any] | None = None
 
 
-def throughput(counts: tuple[int, ...]) -> list[tuple[int, float, float]]:
+def replay_costs(questions: int) -> list[ReplayCost]:
+    """Per replay mode: world round trips, renders and seconds per search step, offline agents,
+    speculation off, over the first ``questions`` mini questions (in process: the counts are
+    what the pool would make; the seconds are one process's)."""
+    tasks = list(pw_ray.load_tasks("builtin:mini"))[:questions]
+    agents = build_agents("offline")
+    out = []
+    for mode in ("always", "verify", "trust"):
+        cost = ReplayCost(mode, decisions=[])
+        search = ParallelWorldSearch(SearchConfig(speculate=False, max_steps=4, replay=mode), agents)  # type: ignore[arg-type]
+        for task in tasks:
+            local = LocalWorld(task, WORLD, agents.needs)
+            world = CountingWorld(local)
+            try:
+                start = time.perf_counter()
+                result = asyncio.run(search.solve(task, world))  # type: ignore[arg-type]
+                cost.seconds += time.perf_counter() - start
+            finally:
+                local.close()
+            cost.steps += result.stats.steps
+            cost.trips += world.calls - 1  # the reset belongs to no step
+            cost.renders += result.stats.renders - 1
+            assert cost.decisions is not None
+            cost.decisions.append(result.decisions())
+        out.append(cost)
+    return out
+
+
+def throughput(counts: Sequence[int]) -> list[tuple[int, float, float]]:
     """(questions, questions per hour, driver peak RSS MiB after them) for growing slices."""
     tasks = pw_ray.load_tasks("builtin")
     out = []
@@ -216,6 +251,7 @@ def throughput(counts: tuple[int, ...]) -> list[tuple[int, float, float]]:
             rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
             out.append((n, len(results) * 3600 / took, rss))
             done = n
+            del results  # what the driver keeps is what the caller keeps
     return out
 
 
@@ -223,10 +259,16 @@ def verdict(ok: bool) -> str:
     return "PASS" if ok else "FAIL"
 
 
+def mean_kb(values: list[int]) -> float:
+    return float(np.mean(values)) / KB if values else 0.0
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=2, help="repeat the candidate set this many times")
-    parser.add_argument("--throughput", action="store_true", help="also run solve_many over 16 and 64 questions")
+    parser.add_argument("--questions", type=int, default=4, help="mini questions for the replay-mode costs")
+    parser.add_argument("--throughput", action="store_true", help="also run solve_many over built-in questions")
+    parser.add_argument("--counts", type=int, nargs="+", default=[16, 64], help="questions done at each RSS reading")
     args = parser.parse_args()
     import ray
 
@@ -235,41 +277,53 @@ def main() -> None:
     camera = sum(not c.physical for c in work)
     print(f"{len(work)} candidates ({camera} camera, {len(work) - camera} physical) at 320x240, no shadows")
     minimal = minimal_rate(task, work)
-    single = simulator_rate(task, work)
+    single, vlm_sizes = simulator_run(task, work, VLM)
+    offline, offline_sizes = simulator_run(task, work, OFFLINE)
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    rows = [("minimal loop", minimal, None), ("Simulator.step", single, None)]
-    sizes: dict[bool, list[int]] = {True: [], False: []}
+    rows: list[tuple[str, float, float | None]] = [
+        ("minimal loop", minimal, None),
+        ("Simulator.step", single, None),
+        ("  offline needs", offline, None),
+    ]
     pool_rates = {}
     for n in (1, 2):
-        rate, cpu_ms, out = pool_run(task, work, n)
+        rate, cpu_ms = pool_run(task, work, n)
         pool_rates[n] = (rate, cpu_ms)
         rows.append((f"pool N={n}", rate, cpu_ms))
-        if n == 1:
-            for case, exp in zip(work, out, strict=True):
-                sizes[case.physical].append(len(pickle.dumps(exp, protocol=5)))
-    trips, steps = round_trips_per_step()
     ray.shutdown()
+    costs = replay_costs(args.questions)
 
     print(f"{'setup':>15} | {'cand/s':>7} | {'ms/cand':>7} | {'x minimal':>9} | driver CPU ms/cand")
     for name, rate, cpu_ms in rows:
         cpu = f"{cpu_ms:.2f}" if cpu_ms is not None else ""
         print(f"{name:>15} | {rate:7.1f} | {1000 / rate:7.2f} | {rate / minimal:9.2f} | {cpu}")
-    camera_kb = float(np.mean(sizes[False])) / KB
-    physical_kb = float(np.mean(sizes[True])) / KB if sizes[True] else 0.0
-    print(f"bytes to the driver: {camera_kb:.0f} KB per camera child, {physical_kb:.0f} KB per physical child")
-    print(f"round trips per search step: {trips:.1f} (over {steps} steps of one offline question)")
+    print("bytes to the driver per child (pickled transition):")
+    for label, sizes in (("VLM agents (rgb JPEG)", vlm_sizes), ("offline agents (rgb, depth, seg)", offline_sizes)):
+        print(f"  {label:>32}: {mean_kb(sizes[False]):6.1f} KB camera, {mean_kb(sizes[True]):6.1f} KB physical")
+    print(f"replay modes over {args.questions} mini questions (offline agents, speculation off, max 4 steps):")
+    print(f"  {'mode':>6} | {'steps':>5} | trips/step | renders/step | s/step | same decisions as always")
+    for c in costs:
+        steps = max(1, c.steps)
+        same = c.decisions == costs[0].decisions
+        print(
+            f"  {c.mode:>6} | {c.steps:5d} | {c.trips / steps:10.2f} | {c.renders / steps:12.1f} | "
+            f"{c.seconds / steps:6.2f} | {same}"
+        )
+    default = next(c for c in costs if c.mode == SearchConfig().replay)
+    trips = default.trips / max(1, default.steps)
+    camera_kb = mean_kb(vlm_sizes[False])
     rate2, cpu2 = pool_rates[2]
     print("goals:")
     print(f"  pool N=2 >= 0.6 x 2 x minimal: {rate2 / (2 * minimal):.2f}  {verdict(rate2 >= 1.2 * minimal)}")
     print(f"  <= 64 KB per camera child:     {camera_kb:.0f} KB  {verdict(camera_kb <= 64)}")
     print(f"  <= 0.5 ms driver CPU per cand: {cpu2:.2f} ms  {verdict(cpu2 <= 0.5)}")
-    print(f"  <= 2 round trips per step:     {trips:.1f}  {verdict(trips <= 2)}")
+    print(f"  <= 2 round trips per step:     {trips:.1f} (replay {default.mode!r}, the default)  {verdict(trips <= 2)}")
     if args.throughput:
-        points = throughput((16, 64))
+        points = throughput(args.counts)
         for n, per_hour, rss in points:
             print(f"solve_many: {n:>3} questions done, {per_hour:7.0f} questions/hour, driver peak RSS {rss:.0f} MiB")
         growth = points[-1][2] - points[0][2]
-        print(f"  driver RSS growth from 16 to 64 questions: {growth:.0f} MiB")
+        print(f"  driver peak RSS growth from {points[0][0]} to {points[-1][0]} questions: {growth:.0f} MiB")
 
 
 if __name__ == "__main__":

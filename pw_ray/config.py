@@ -57,9 +57,11 @@ class RenderConfig(_Section):
     reflections: bool = True
     """Render reflective materials (needed for mirror scenes)."""
     channels: tuple[Channel, ...] = ("rgb", "depth", "segmentation")
-    """Channels of each post-action observation. Every channel is one render pass."""
+    """Channels of each post-action observation of ``Simulator.step`` when not told otherwise
+    (a run renders what its agents declare, ``Agents.needs``). rgb and depth are one render
+    pass, segmentation a second."""
     frame_channels: tuple[Channel, ...] = ("rgb", "segmentation")
-    """Channels of the intermediate frames kept during physical actions."""
+    """Channels the intermediate frames of physical actions may carry (of those a run needs)."""
 
     @model_validator(mode="after")
     def _rgb_first(self) -> RenderConfig:
@@ -176,9 +178,12 @@ class SearchConfig(_Section):
     """Stop at the first checkpoint whose confidence exceeds gamma with a valid answer."""
     schedule: ScheduleConfig = ScheduleConfig()
     """The width schedule."""
-    replay: Literal["always", "verify", "trust"] = "always"
-    """Replay kept actions from their parents: ``always`` (the paper), ``verify`` (also compare
-    with the candidate and record mismatches), ``off``."""
+    replay: Literal["always", "verify", "trust"] = "trust"
+    """What a kept child's state, images and actions come from: ``trust`` the exact child the
+    expansion computed (one simulation per child; restores are bit-exact, so a replay would
+    give the same bytes), ``always`` replay the kept actions from their parents' snapshots (the
+    paper), ``verify`` replay and compare with the candidate, recording mismatches (for a
+    cluster whose actors may differ in build). docs/search.md has the measured cost of each."""
     dedupe: bool = True
     """Skip candidates whose world equals a sibling's or an ancestor's on their route."""
     speculate: bool = True

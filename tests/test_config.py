@@ -63,7 +63,9 @@ def test_shipped_world_configs_load_and_default_yaml_matches_the_code() -> None:
 def test_search_presets_load() -> None:
     root = Path(__file__).resolve().parents[1] / "configs" / "search"
     loaded = {p.stem: RunConfig.from_yaml(p) for p in sorted(root.glob("*.yaml"))}
-    assert loaded["paper"].search == RunConfig().search
+    # the paper replays kept actions; the default trusts the child in hand, with the same
+    # decisions (tests/cluster/test_service.py) and one round trip less per step (docs/search.md)
+    assert loaded["paper"].search == RunConfig().search.model_copy(update={"replay": "always"})
     assert [loaded[f"fixed_k{k}"].search.schedule.fixed_k for k in (2, 3, 4)] == [2, 3, 4]
     assert loaded["active"].method == "active" and loaded["passive"].method == "passive"
 

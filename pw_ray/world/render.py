@@ -14,6 +14,11 @@ for bit the depth mode's (same buffer values, same conversion), and its rgb, dep
 segmentation all describe the surface at each pixel's centre. An rgb-only frame (what a VLM
 sees) keeps multisampling, as before.
 
+One more difference: a normal pass draws the skybox, which writes a depth of some 75 m where
+no geometry is; the depth mode (no skybox in segmentation mode) reads the far plane there. Pixels
+that the segmentation pass shows as empty get the far plane's depth, so no depth is invented for
+the sky; with depth asked for but not segmentation, that pass is made anyway and not shipped.
+
 A MuJoCo renderer is bound to the thread that created it, so a :class:`SceneRenderer` must be
 used and closed on one thread (a simulator actor is a single-threaded process).
 """
@@ -117,6 +122,13 @@ def _metric_depth(model: mujoco.MjModel, raw: np.ndarray, *, orthographic: bool)
     return z.astype(np.float32)
 
 
+def _segid(colours: np.ndarray) -> np.ndarray:
+    """A segmentation pass's id colours as ids, decoded as ``mujoco.Renderer`` does: colour =
+    scene geom's segid + 1, 0 where no geom was drawn."""
+    c = colours.astype(np.int64)
+    return c[..., 0] + (c[..., 1] << 8) + (c[..., 2] << 16)
+
+
 class SceneRenderer:
     """Render contexts for one scene, created lazily (one with multisampling for rgb-only frames,
     one without for frames with depth or segmentation) and closed explicitly."""
@@ -152,10 +164,14 @@ class SceneRenderer:
         rgb, depth = ctx.render(model, data, cam, depth=want_depth, segment=False)
         self.passes += 1
         seg = None
-        if want_seg:
-            ids, _ = ctx.render(model, data, cam, depth=False, segment=True)
+        if want_seg or want_depth:
+            colours, _ = ctx.render(model, data, cam, depth=False, segment=True)
             self.passes += 1
-            seg = self._labels(ctx, ids)
+            segid = _segid(colours)
+            if depth is not None:  # the sky is at the far plane, not on the skybox
+                sky = _metric_depth(model, np.zeros(1, np.float32), orthographic=bool(ctx.scene.camera[0].orthographic))
+                depth[segid == 0] = sky[0]
+            seg = self._labels(ctx, segid) if want_seg else None
         seen = {}
         if seg is not None:
             present = np.flatnonzero(np.bincount(seg.ravel(), minlength=len(self._scene.labels)))
@@ -180,14 +196,8 @@ class SceneRenderer:
             thumbnail=encode_thumbnail(rgb, needs.thumbnail) if needs.thumbnail else b"",
         )
 
-    def _labels(self, ctx: _Context, colours: np.ndarray) -> np.ndarray:
-        """Registry labels from a segmentation pass's id colours (as ``mujoco.Renderer`` decodes
-        them: colour = segid + 1, 0 is background)."""
-        segid = (
-            colours[..., 0].astype(np.int64)
-            + (colours[..., 1].astype(np.int64) << 8)
-            + (colours[..., 2].astype(np.int64) << 16)
-        )
+    def _labels(self, ctx: _Context, segid: np.ndarray) -> np.ndarray:
+        """Registry labels from a segmentation pass's ids (see :func:`_segid`)."""
         scene = ctx.scene
         lut = np.zeros(scene.ngeom + 1, dtype=np.uint16)
         geom_type = int(mujoco.mjtObj.mjOBJ_GEOM)

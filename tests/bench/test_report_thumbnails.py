@@ -18,7 +18,7 @@ TASK = TaskRecord(
 
 def _solve(thumbnails: int):  # type: ignore[no-untyped-def]
     # 'l' then 'r' returns to the parent's world, so the tree has pruned duplicates too
-    world = FakeWorld(lambda path: ["l", "r", "f"])
+    world = FakeWorld(lambda path: ["l", "r", "f"], thumbnail=thumbnails)
     config = SearchConfig(max_steps=3, schedule=ScheduleConfig(kind="fixed", fixed_k=2), thumbnails=thumbnails)
     search = ParallelWorldSearch(config, agents(ScriptedVerifier(), ScriptedAnswerer([("unknown", 0.1)])))
     return asyncio.run(search.solve(TASK, world))

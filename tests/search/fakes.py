@@ -12,6 +12,7 @@ from pw_ray.agents.base import ActiveReply, AnswerReply, Candidate, Question, Vi
 from pw_ray.search.interfaces import Agents, Pair, Transition
 from pw_ray.world.actions import Action, Kind
 from pw_ray.world.camera import CameraPose
+from pw_ray.world.imaging import encode_thumbnail
 from pw_ray.world.observation import Observation
 
 CANCELS = {("l", "r"), ("r", "l")}
@@ -47,17 +48,23 @@ def canonical(path: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def image(path: tuple[str, ...]) -> Observation:
+def image(path: tuple[str, ...], thumbnail: int = 0) -> Observation:
+    """A 2x2 image of the path; with a thumbnail of it, as an actor encodes one, when asked."""
     value = int(hashlib.sha256("/".join(path).encode()).hexdigest()[:2], 16)
-    return Observation(rgb=np.full((2, 2, 3), value, np.uint8), camera=CameraPose((0.0, 0.0, 0.0)), labels=("",))
+    rgb = np.full((2, 2, 3), value, np.uint8)
+    thumb = encode_thumbnail(rgb, thumbnail) if thumbnail else b""
+    return Observation(rgb=rgb, camera=CameraPose((0.0, 0.0, 0.0)), labels=("",), thumbnail=thumb)
 
 
 class FakeWorld:
     """States are 'root/a/b' paths; ``actions_of`` scripts A(ξ)."""
 
-    def __init__(self, actions_of: Callable[[tuple[str, ...]], list[str]] | None = None, delay: float = 0.0) -> None:
+    def __init__(
+        self, actions_of: Callable[[tuple[str, ...]], list[str]] | None = None, delay: float = 0.0, thumbnail: int = 0
+    ) -> None:
         self.actions_of = actions_of or (lambda path: ["a", "b", "c"])
         self.delay = delay
+        self.thumbnail = thumbnail
         self.expand_calls: list[list[Pair]] = []
         self.plant_on_replay: tuple[str, ...] | None = None
         self._renders = 0
@@ -71,7 +78,7 @@ class FakeWorld:
 
     async def reset(self) -> Transition:
         self._renders += 1
-        return Transition(b"root", "", self._actions(b"root"), image(()))
+        return Transition(b"root", "", self._actions(b"root"), image((), self.thumbnail))
 
     def _child(self, state: bytes, action: Action) -> bytes:
         return state + b"/" + letter(action.name).encode()
@@ -94,7 +101,11 @@ class FakeWorld:
             if self.plant_on_replay == path and sum(p == (s, a) for call in self.expand_calls for p in call) == 2:
                 child = child + b"!"  # the replay differs from the candidate
             self._renders += 1
-            out.append(Transition(child, "/".join(canonical(path)), self._actions(child), image(path), action=a))
+            out.append(
+                Transition(
+                    child, "/".join(canonical(path)), self._actions(child), image(path, self.thumbnail), action=a
+                )
+            )
         return out
 
 

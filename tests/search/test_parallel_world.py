@@ -178,3 +178,20 @@ def test_the_search_never_grades() -> None:
     """Grading is the caller's: the driver answers and parses but leaves ``correct`` unset."""
     result = run(SearchConfig(), FakeWorld(), ScriptedVerifier(), ScriptedAnswerer([("pencil", 0.95)]))
     assert result.parsed == "pencil" and result.correct is None
+
+
+@pytest.mark.parametrize("dedupe", [True, False])
+def test_replay_modes_decide_alike_and_trust_simulates_each_kept_child_once(dedupe: bool) -> None:
+    script = [("unknown", 0.2), ("pencil", 0.6), ("pencil", 0.9)]
+    results, worlds = {}, {}
+    for mode in ("always", "verify", "trust"):
+        worlds[mode] = FakeWorld()
+        cfg = SearchConfig(replay=mode, dedupe=dedupe, speculate=False)  # type: ignore[arg-type]
+        results[mode] = run(cfg, worlds[mode], ScriptedVerifier(), ScriptedAnswerer(script))
+    assert results["always"].decisions() == results["verify"].decisions() == results["trust"].decisions()
+    # one expand call per step in trust mode; the replaying modes add one per step
+    steps = results["trust"].stats.steps
+    assert len(worlds["trust"].expand_calls) == steps
+    assert len(worlds["always"].expand_calls) == len(worlds["verify"].expand_calls) == 2 * steps
+    kept = sum(len(s.kept) for s in results["trust"].steps)
+    assert worlds["always"].renders - worlds["trust"].renders == kept
