@@ -7,7 +7,9 @@ the root and from a few of its children) are rolled out in one run:
   integration state, the camera move (mocap pose) or the action's settle steps, ``mj_forward``,
   one render pass, JPEG encode;
 - simulator: the project's single-process ``Simulator.step`` with a VLM run's needs (rgb only,
-  JPEG encoded where rendered), and with the offline agents' needs (rgb, depth, segmentation);
+  JPEG encoded where rendered, intermediate frames kept), and for comparison with the offline
+  agents' needs (rgb, depth, segmentation, no frames), with a VLM run's needs but no frames, and
+  with ``world.render.antialias`` off;
 - pool N=1 and N=2: ``RayWorld.expand`` over the Ray simulator pool, with a VLM run's needs.
 
 It also prints the bytes that cross from an actor to the driver per camera and per physical
@@ -34,7 +36,7 @@ import pickle
 import resource
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 # Every measured loop runs on one core, like each actor: Mesa's CPU renderer would otherwise
@@ -143,10 +145,12 @@ def minimal_rate(task: TaskRecord, work: list[Case]) -> float:
         renderer.close()
 
 
-def simulator_run(task: TaskRecord, work: list[Case], needs: Needs) -> tuple[float, dict[bool, list[int]]]:
+def simulator_run(
+    task: TaskRecord, work: list[Case], needs: Needs, world: WorldConfig = WORLD
+) -> tuple[float, dict[bool, list[int]]]:
     """(candidates per second, pickled bytes of each child by physical/camera)."""
     sizes: dict[bool, list[int]] = {True: [], False: []}
-    with Simulator.for_task(task, WORLD) as sim:
+    with Simulator.for_task(task, world) as sim:
         sim.step(work[0].parent, work[0].action, needs)  # warm
         start = time.perf_counter()
         children = [sim.step(case.parent, case.action, needs) for case in work]
@@ -279,11 +283,16 @@ def main() -> None:
     minimal = minimal_rate(task, work)
     single, vlm_sizes = simulator_run(task, work, VLM)
     offline, offline_sizes = simulator_run(task, work, OFFLINE)
+    no_frames, _ = simulator_run(task, work, replace(VLM, frames=False))
+    aliased = WORLD.model_copy(update={"render": WORLD.render.model_copy(update={"antialias": False})})
+    no_aa, _ = simulator_run(task, work, VLM, aliased)
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     rows: list[tuple[str, float, float | None]] = [
         ("minimal loop", minimal, None),
         ("Simulator.step", single, None),
         ("  offline needs", offline, None),
+        ("  no frames", no_frames, None),
+        ("  no antialias", no_aa, None),
     ]
     pool_rates = {}
     for n in (1, 2):

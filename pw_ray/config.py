@@ -56,6 +56,10 @@ class RenderConfig(_Section):
     """Render shadows. Off by default: on the CPU renderer they cost about 15x per frame."""
     reflections: bool = True
     """Render reflective materials (needed for mirror scenes)."""
+    antialias: bool = True
+    """Multisample rgb-only frames (what a VLM sees; the scene's ``offsamples``). On Mesa's CPU
+    renderer a multisampled 320x240 pass costs ~11-13 ms against ~4 ms without; frames with
+    depth or segmentation are never multisampled (their channels must agree per pixel)."""
     channels: tuple[Channel, ...] = ("rgb", "depth", "segmentation")
     """Channels of each post-action observation of ``Simulator.step`` when not told otherwise
     (a run renders what its agents declare, ``Agents.needs``). rgb and depth are one render

@@ -160,7 +160,7 @@ class SceneRenderer:
         want_depth = "depth" in needs.channels
         want_seg = "segmentation" in needs.channels
         # multisampled only when no per-pixel channel must agree with the rgb (see the module doc)
-        ctx = self._context(multisample=not (want_depth or want_seg))
+        ctx = self._context(multisample=self._config.antialias and not (want_depth or want_seg))
         rgb, depth = ctx.render(model, data, cam, depth=want_depth, segment=False)
         self.passes += 1
         seg = None
