@@ -90,3 +90,22 @@ def test_replay_modes_decide_alike_on_a_real_world() -> None:
         assert result.replay_faults == []
         decisions[mode] = result.decisions()
     assert decisions["always"] == decisions["verify"] == decisions["trust"]
+
+
+def test_the_driver_owns_the_arrays_it_keeps() -> None:
+    from pw_ray.cluster.world import _owned
+
+    with Simulator.for_scene("tabletop", config=WORLD) as sim:
+        # a physical child, so it has frames, the last being its observation
+        child = pickle.loads(pickle.dumps(sim.step(sim.reset().state, "pick_up red_cube"), protocol=5))
+        vlm = sim.step(sim.reset().state, "turn_left", Needs(channels=(), image="jpeg"))
+    owned = _owned(child)
+    assert owned.observation is not None and child.observation is not None
+    assert owned.frames[-1] is owned.observation  # the last frame is still the observation itself
+    for a, b in (
+        (owned.observation.depth, child.observation.depth),
+        (owned.observation.pixels, child.observation.pixels),
+    ):
+        assert a is not None and b is not None
+        assert np.array_equal(a, b) and not np.shares_memory(a, b)
+    assert _owned(vlm) is vlm  # only bytes: nothing to copy
