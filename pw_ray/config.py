@@ -15,8 +15,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from pw_ray.errors import ConfigError
-
-Channel = Literal["rgb", "depth", "segmentation"]
+from pw_ray.world.observation import Channel
 
 #: The largest frame a renderer can draw: every scene is built with an offscreen buffer of at
 #: least this size (``world/scene.py``), and MuJoCo cannot render beyond its buffer.
