@@ -25,12 +25,14 @@ CPU per candidate, at most two round trips per step, and a driver RSS that does 
 number of questions beyond the results it returns.
 
     python benchmarks/rollout_bench.py [--rounds 2] [--questions 4] [--throughput [--counts 16 64]]
+    python benchmarks/rollout_bench.py --throughput-only   # the solve_many run in a fresh driver
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import gc
 import os
 import pickle
 import resource
@@ -242,8 +244,22 @@ def replay_costs(questions: int) -> list[ReplayCost]:
     return out
 
 
-def throughput(counts: Sequence[int]) -> list[tuple[int, float, float]]:
-    """(questions, questions per hour, driver peak RSS MiB after them) for growing slices."""
+def memory() -> dict[str, float]:
+    """The driver's resident set now (MiB): all, anonymous, shared memory (Ray's object store
+    pages it has mapped), and the peak so far."""
+    out = {"peak": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}  # KiB on Linux
+    with open("/proc/self/status") as status:
+        for line in status:
+            key, _, value = line.partition(":")
+            if key in ("VmRSS", "RssAnon", "RssShmem"):
+                out[key] = int(value.split()[0]) / 1024
+    return out
+
+
+def throughput(counts: Sequence[int]) -> list[tuple[int, float, dict[str, float]]]:
+    """(questions, questions per hour, driver memory after them) for growing slices of the
+    built-in suite, offline agents; the results of each slice are dropped before the reading, so
+    the readings show what the driver keeps beyond the results it returns."""
     tasks = pw_ray.load_tasks("builtin")
     out = []
     with pw_ray.ParallelWorld(world=WORLD.model_dump(), pool={"actors": 2}) as pw:
@@ -252,10 +268,11 @@ def throughput(counts: Sequence[int]) -> list[tuple[int, float, float]]:
             start = time.perf_counter()
             results = pw.solve_many(tasks[done:n])
             took = time.perf_counter() - start
-            rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
-            out.append((n, len(results) * 3600 / took, rss))
+            rate = len(results) * 3600 / took
+            del results
+            gc.collect()
+            out.append((n, rate, memory()))
             done = n
-            del results  # what the driver keeps is what the caller keeps
     return out
 
 
@@ -273,8 +290,13 @@ def main() -> None:
     parser.add_argument("--questions", type=int, default=4, help="mini questions for the replay-mode costs")
     parser.add_argument("--throughput", action="store_true", help="also run solve_many over built-in questions")
     parser.add_argument("--counts", type=int, nargs="+", default=[16, 64], help="questions done at each RSS reading")
+    parser.add_argument("--throughput-only", action="store_true", help="only the solve_many run (a fresh driver)")
     args = parser.parse_args()
     import ray
+
+    if args.throughput_only:
+        report_throughput(args.counts)
+        return
 
     task = tabletop_task()
     work = cases(task, args.rounds)
@@ -328,11 +350,21 @@ def main() -> None:
     print(f"  <= 0.5 ms driver CPU per cand: {cpu2:.2f} ms  {verdict(cpu2 <= 0.5)}")
     print(f"  <= 2 round trips per step:     {trips:.1f} (replay {default.mode!r}, the default)  {verdict(trips <= 2)}")
     if args.throughput:
-        points = throughput(args.counts)
-        for n, per_hour, rss in points:
-            print(f"solve_many: {n:>3} questions done, {per_hour:7.0f} questions/hour, driver peak RSS {rss:.0f} MiB")
-        growth = points[-1][2] - points[0][2]
-        print(f"  driver peak RSS growth from {points[0][0]} to {points[-1][0]} questions: {growth:.0f} MiB")
+        report_throughput(args.counts)
+
+
+def report_throughput(counts: Sequence[int]) -> None:
+    points = throughput(counts)
+    for n, per_hour, mem in points:
+        print(
+            f"solve_many: {n:>3} questions done, {per_hour:6.0f} questions/hour; driver RSS {mem['VmRSS']:.0f} MiB "
+            f"(anonymous {mem['RssAnon']:.0f}, object store {mem['RssShmem']:.0f}), peak {mem['peak']:.0f} MiB"
+        )
+    first, last = points[0], points[-1]
+    print(
+        f"  from {first[0]} to {last[0]} questions: RSS {last[2]['VmRSS'] - first[2]['VmRSS']:+.0f} MiB, "
+        f"peak {last[2]['peak'] - first[2]['peak']:+.0f} MiB"
+    )
 
 
 if __name__ == "__main__":

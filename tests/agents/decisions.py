@@ -1,6 +1,7 @@
 """Every decision the offline agents take on a few built-in questions, as plain data.
 
-Run as a script it prints them as JSON (the determinism test runs it in two processes).
+Run as a script it prints them as JSON (the determinism test runs it in two processes); with
+``--mini`` over every ``builtin:mini`` question, to compare a change's decisions with a saved run.
 """
 
 from __future__ import annotations
@@ -59,4 +60,5 @@ def decisions(task: TaskRecord) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    json.dump({t.id: decisions(t) for t in tasks()}, sys.stdout, sort_keys=True)
+    chosen = list(load_tasks("builtin:mini")) if "--mini" in sys.argv[1:] else tasks()
+    json.dump({t.id: decisions(t) for t in chosen}, sys.stdout, sort_keys=True)
