@@ -15,8 +15,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from pw_ray.errors import ConfigError
-
-Channel = Literal["rgb", "depth", "segmentation"]
+from pw_ray.world.observation import Channel
 
 #: The largest frame a renderer can draw: every scene is built with an offscreen buffer of at
 #: least this size (``world/scene.py``), and MuJoCo cannot render beyond its buffer.
@@ -56,10 +55,16 @@ class RenderConfig(_Section):
     """Render shadows. Off by default: on the CPU renderer they cost about 15x per frame."""
     reflections: bool = True
     """Render reflective materials (needed for mirror scenes)."""
+    antialias: bool = True
+    """Multisample rgb-only frames (what a VLM sees; the scene's ``offsamples``). On Mesa's CPU
+    renderer a multisampled 320x240 pass costs ~11-13 ms against ~4 ms without; frames with
+    depth or segmentation are never multisampled (their channels must agree per pixel)."""
     channels: tuple[Channel, ...] = ("rgb", "depth", "segmentation")
-    """Channels of each post-action observation. Every channel is one render pass."""
+    """Channels of each post-action observation of ``Simulator.step`` when not told otherwise
+    (a run renders what its agents declare, ``Agents.needs``). rgb and depth are one render
+    pass, segmentation a second."""
     frame_channels: tuple[Channel, ...] = ("rgb", "segmentation")
-    """Channels of the intermediate frames kept during physical actions."""
+    """Channels the intermediate frames of physical actions may carry (of those a run needs)."""
 
     @model_validator(mode="after")
     def _rgb_first(self) -> RenderConfig:
@@ -176,9 +181,12 @@ class SearchConfig(_Section):
     """Stop at the first checkpoint whose confidence exceeds gamma with a valid answer."""
     schedule: ScheduleConfig = ScheduleConfig()
     """The width schedule."""
-    replay: Literal["always", "verify", "off"] = "always"
-    """Replay kept actions from their parents: ``always`` (the paper), ``verify`` (also compare
-    with the candidate and record mismatches), ``off``."""
+    replay: Literal["always", "verify", "trust"] = "trust"
+    """What a kept child's state, images and actions come from: ``trust`` the exact child the
+    expansion computed (one simulation per child; restores are bit-exact, so a replay would
+    give the same bytes), ``always`` replay the kept actions from their parents' snapshots (the
+    paper), ``verify`` replay and compare with the candidate, recording mismatches (for a
+    cluster whose actors may differ in build). docs/search.md has the measured cost of each."""
     dedupe: bool = True
     """Skip candidates whose world equals a sibling's or an ancestor's on their route."""
     speculate: bool = True
@@ -253,8 +261,12 @@ class ProviderConfig(_Section):
     """Model that answers (and drives the Active baseline)."""
     structured_output: bool = True
     """Send ``response_format: json_schema`` (strict); off for servers without it."""
-    image_format: Literal["png", "jpeg"] = "png"
-    """How images are encoded for the request."""
+    image_format: Literal["png", "jpeg"] = "jpeg"
+    """How images are encoded for the request: ``jpeg`` (compact; ~10-20 KB at 320x240) or
+    ``png`` (lossless). The simulator actors encode each image once, so the driver never holds
+    raw arrays for a VLM run."""
+    jpeg_quality: int = Field(90, ge=1, le=95)
+    """JPEG quality (Pillow's scale; above 95 it only grows the file)."""
     image_detail: Literal["auto", "low", "high"] = "auto"
     """OpenAI ``image_url.detail``."""
     max_tokens: int = Field(1024, ge=1)

@@ -25,15 +25,15 @@ import numpy as np
 
 from pw_ray.agents.base import Candidate, Question
 from pw_ray.config import SearchConfig
-from pw_ray.search._world import executable, pair
-from pw_ray.search.interfaces import Agents, Expansion, Pair, TaskWorld
+from pw_ray.errors import ConfigError
+from pw_ray.search.interfaces import Agents, Pair, TaskWorld, Transition
 from pw_ray.search.result import Checkpoint, Fault, SolveResult, Stats, StepTrace
 from pw_ray.search.schedule import width
 from pw_ray.search.tree import Node, route_views
 from pw_ray.tasks.answers import parse_answer
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.actions import Action
-from pw_ray.world.imaging import encode_png, encode_thumbnail
+from pw_ray.world.observation import Observation
 
 
 @dataclass
@@ -74,10 +74,11 @@ class ParallelWorldSearch:
         blind = task.without_answer()
         question = Question.from_task(blind)
         stats = Stats()
-        root_exp = await world.reset()
-        root = Node(0, None, None, 0, root_exp.state, root_exp.key, root_exp.observation, kept=True)
+        start = await world.reset()
+        assert start.observation is not None, "reset renders the start view"
+        self._check_images(start)
+        root = Node(0, None, None, 0, start.state, start.key, start.observation, kept=True, actions=start.actions)
         self._thumbnail(root)
-        (root.actions,) = await executable(world, [root.state])
         nodes: list[Node] = [root]
         retained, top = [root], root
         checkpoints: list[Checkpoint] = []
@@ -146,16 +147,28 @@ class ParallelWorldSearch:
             steps=traces,
             nodes=[n.to_dict() for n in nodes],
             replay_faults=faults,
-            route_images=[encode_png(n.observation.rgb) for n in top.route() if n.observation is not None]
+            # encoded where they were rendered (see _check_images)
+            route_images=[n.observation.image.data for n in top.route() if n.observation and n.observation.image]
             if self.config.route_images
             else [],
             thumbnails={n.id: n.thumbnail for n in nodes if n.thumbnail},
             forced=forced,
         )
 
+    def _check_images(self, root: Transition) -> None:
+        """Route images and thumbnails are encoded by the world, not here: the world must ship them."""
+        obs = root.observation
+        assert obs is not None
+        if self.config.route_images and obs.image is None:
+            raise ConfigError("search.route_images needs a world that encodes its images (Needs.image 'png' or 'jpeg')")
+        if self.config.thumbnails and not obs.thumbnail:
+            raise ConfigError(
+                f"search.thumbnails={self.config.thumbnails} needs a world that encodes thumbnails (Needs.thumbnail)"
+            )
+
     def _thumbnail(self, node: Node) -> None:
         if self.config.thumbnails and node.observation is not None:
-            node.thumbnail = encode_thumbnail(node.observation.rgb, self.config.thumbnails)
+            node.thumbnail = node.observation.thumbnail
 
     # -- one step ------------------------------------------------------------------------------
 
@@ -166,7 +179,7 @@ class ParallelWorldSearch:
         k = width(t, question.category, self.config.schedule)
         if not pairs:
             return _Draft(t, k, [], [], 0, 0)
-        raw: list[Pair] = [pair(node.state, a) for node, a in pairs]
+        raw: list[Pair] = [(node.state, a) for node, a in pairs]
         children: list[Node] = []
         to_render: list[int] = []
         if self.config.dedupe:
@@ -195,7 +208,7 @@ class ParallelWorldSearch:
             child = children[i]
             if child.state and child.state != exp.state:
                 faults.append(Fault("probe mismatch", t, _name(child)))
-            child.state, child.key, child.observation, child.frames = exp.state, exp.key, exp.observation, exp.frames
+            _take(child, exp)
         live = [children[i] for i in to_render]
         ids = [str(i) for i in range(len(live))]
         # each candidate is judged against its own parent chain, not only the top route
@@ -208,20 +221,15 @@ class ParallelWorldSearch:
             live[int(cid)].rank = rank
         kept = [live[int(cid)] for cid in order[:k]]
         clock4 = time.perf_counter()
-        if self.config.replay != "off" and kept:
-            replays = await world.expand([pair(n.parent.state, n.action) for n in kept if n.parent and n.action])
+        if self.config.replay != "trust" and kept:
+            # the paper's replay: the kept actions again from their parents' snapshots
+            replays = await world.expand([(n.parent.state, n.action) for n in kept if n.parent and n.action])
             for node, again in zip(kept, replays, strict=True):
                 if self.config.replay == "verify":
                     faults += _compare(t, node, again)
-                node.state, node.key, node.observation, node.frames = (
-                    again.state,
-                    again.key,
-                    again.observation,
-                    again.frames,
-                )
+                _take(node, again)
         seconds["replay"] = time.perf_counter() - clock4
-        for node, acts in zip(kept, await executable(world, [n.state for n in kept]), strict=True):
-            node.actions = acts
+        for node in kept:
             node.kept = True
         seconds["total"] = time.perf_counter() - clock
         return _Draft(t, k, children, kept, len(to_render), len(children) - len(to_render), faults, seconds)
@@ -264,11 +272,33 @@ class ParallelWorldSearch:
         return list(draft.kept), draft.kept[0]
 
 
-def _compare(t: int, node: Node, again: Expansion) -> list[Fault]:
+def _take(node: Node, child: Transition) -> None:
+    """``node`` becomes the world of ``child``: state, key, images and executable actions."""
+    node.state, node.key, node.observation, node.frames, node.actions = (
+        child.state,
+        child.key,
+        child.observation,
+        child.frames,
+        child.actions,
+    )
+
+
+def _same_image(a: Observation, b: Observation) -> bool:
+    """Same rgb: the encoded bytes when both were encoded (deterministic encoders), else the arrays."""
+    if a.image is not None and b.image is not None:
+        return a.image == b.image
+    return np.array_equal(a.rgb, b.rgb)
+
+
+def _compare(t: int, node: Node, again: Transition) -> list[Fault]:
     problems = []
     if again.state != node.state:
         problems.append(Fault("replay state mismatch", t, _name(node)))
-    elif node.observation is not None and not np.array_equal(again.observation.rgb, node.observation.rgb):
+    elif (
+        node.observation is not None
+        and again.observation is not None
+        and not _same_image(again.observation, node.observation)
+    ):
         problems.append(Fault("replay image mismatch", t, _name(node)))
     return problems
 

@@ -157,7 +157,8 @@ class SolveResult:
     replay_faults: list[Fault] = field(default_factory=list)
     """Every detected fault, in order; serialised as their messages."""
     route_images: list[bytes] = field(default_factory=list, repr=False)
-    """PNG of each route observation, root first (when ``search.route_images`` is on)."""
+    """Each route observation as the world encoded it (PNG, or the JPEG a VLM run's models saw),
+    root first (when ``search.route_images`` is on)."""
     thumbnails: dict[int, bytes] = field(default_factory=dict, repr=False)
     """Node id -> small JPEG of every rendered node (when ``search.thumbnails`` is on)."""
     forced: bool = False

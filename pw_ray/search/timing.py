@@ -2,8 +2,8 @@
 
 A question's wall time depends on what else shares the simulators and the model API (two
 identical runs differed 2-4x per question). What it *used* does not: :class:`TimedWorld` adds up
-the simulator seconds the simulators measured themselves (``Expansion.seconds`` and
-``Probe.seconds``: the work, not the queue in front of it), and :func:`timed_agents` the seconds
+the simulator seconds the simulators measured themselves (``Transition.seconds`` of every
+probe and expansion: the work, not the queue in front of it), and :func:`timed_agents` the seconds
 spent inside agent calls. The search drivers need no change: they see the same interfaces.
 
 Simulator work whose reply never arrives (a speculative step cancelled because the search
@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View
-from pw_ray.search.interfaces import Expansion, Pair, Probe, TaskWorld
+from pw_ray.search.interfaces import Pair, TaskWorld, Transition
 from pw_ray.search.result import Stats
 from pw_ray.world.actions import Action
 
@@ -54,20 +54,17 @@ class TimedWorld:
     def renders(self) -> int:
         return self.world.renders
 
-    async def reset(self) -> Expansion:
+    async def reset(self) -> Transition:
         root = await self.world.reset()
         self.clock.sim_s += root.seconds
         return root
 
-    async def actions(self, states: Sequence[bytes]) -> list[list[str]]:
-        return await self.world.actions(states)
-
-    async def probe(self, pairs: Sequence[Pair]) -> list[Probe]:
+    async def probe(self, pairs: Sequence[Pair]) -> list[Transition]:
         out = await self.world.probe(pairs)
         self.clock.sim_s += sum(p.seconds for p in out)
         return out
 
-    async def expand(self, pairs: Sequence[Pair]) -> list[Expansion]:
+    async def expand(self, pairs: Sequence[Pair]) -> list[Transition]:
         out = await self.world.expand(pairs)
         self.clock.sim_s += sum(e.seconds for e in out)
         return out
@@ -111,4 +108,4 @@ class _Policy:
 
 def timed_agents(agents: Agents, clock: Clock) -> Agents:
     """The same agents, adding the seconds of every call (cancelled ones included) to ``clock``."""
-    return Agents(_Verifier(agents, clock), _Answerer(agents, clock), _Policy(agents, clock))
+    return Agents(_Verifier(agents, clock), _Answerer(agents, clock), _Policy(agents, clock), needs=agents.needs)

@@ -30,8 +30,8 @@ class Node:
     """Why it was not considered: ``duplicate`` (same world as a sibling or an ancestor)."""
     twin: Node | None = field(default=None, repr=False)
     """For a duplicate: the node whose world it repeats."""
-    actions: list[Action] = field(default_factory=list)
-    """Executable actions, filled when the node is kept."""
+    actions: tuple[Action, ...] = ()
+    """Executable actions (from its transition)."""
     thumbnail: bytes = field(default=b"", repr=False)
     """A small JPEG of its observation, kept past ``release`` (``search.thumbnails``; empty when off)."""
 

@@ -9,9 +9,10 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from pw_ray.agents.base import ActiveReply, AnswerReply, Candidate, Question, View
-from pw_ray.search.interfaces import Agents, Expansion, Pair, Probe
+from pw_ray.search.interfaces import Agents, Pair, Transition
 from pw_ray.world.actions import Action
 from pw_ray.world.camera import CameraPose
+from pw_ray.world.imaging import encode_thumbnail
 from pw_ray.world.observation import Observation
 
 A, B, C = "move_down", "move_forward", "move_up"
@@ -38,17 +39,23 @@ def canonical(path: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def image(path: tuple[str, ...]) -> Observation:
+def image(path: tuple[str, ...], thumbnail: int = 0) -> Observation:
+    """A 2x2 image of the path; with a thumbnail of it, as an actor encodes one, when asked."""
     value = int(hashlib.sha256("/".join(path).encode()).hexdigest()[:2], 16)
-    return Observation(rgb=np.full((2, 2, 3), value, np.uint8), camera=CameraPose((0.0, 0.0, 0.0)), labels=("",))
+    rgb = np.full((2, 2, 3), value, np.uint8)
+    thumb = encode_thumbnail(rgb, thumbnail) if thumbnail else b""
+    return Observation(rgb=rgb, camera=CameraPose((0.0, 0.0, 0.0)), labels=("",), thumbnail=thumb)
 
 
 class FakeWorld:
     """States are 'root/a/b' paths of action names; ``actions_of`` scripts A(ξ) by name."""
 
-    def __init__(self, actions_of: Callable[[tuple[str, ...]], list[str]] | None = None, delay: float = 0.0) -> None:
+    def __init__(
+        self, actions_of: Callable[[tuple[str, ...]], list[str]] | None = None, delay: float = 0.0, thumbnail: int = 0
+    ) -> None:
         self.actions_of = actions_of or (lambda path: [A, B, C])
         self.delay = delay
+        self.thumbnail = thumbnail
         self.expand_calls: list[list[Pair]] = []
         self.plant_on_replay: tuple[str, ...] | None = None
         self.plant_on_render: tuple[str, ...] | None = None
@@ -59,20 +66,25 @@ class FakeWorld:
     def renders(self) -> int:
         return self._renders
 
-    async def reset(self) -> Expansion:
+    def _actions(self, state: bytes) -> tuple[Action, ...]:
+        return tuple(Action.parse(name) for name in self.actions_of(path_of(state)))
+
+    async def reset(self) -> Transition:
         self._renders += 1
-        return Expansion(None, b"root", "", image(()))
+        return Transition(b"root", "", self._actions(b"root"), image((), self.thumbnail))
 
-    async def actions(self, states: Sequence[bytes]) -> list[list[str]]:
-        return [self.actions_of(path_of(s)) for s in states]
+    def _child(self, state: bytes, action: Action) -> bytes:
+        assert isinstance(action, Action), action
+        return state + b"/" + action.name.encode()
 
-    def _child(self, state: bytes, action: str) -> bytes:
-        return state + b"/" + action.encode()
+    async def probe(self, pairs: Sequence[Pair]) -> list[Transition]:
+        out = []
+        for s, a in pairs:
+            child = self._child(s, a)
+            out.append(Transition(child, "/".join(canonical(path_of(child))), self._actions(child)))
+        return out
 
-    async def probe(self, pairs: Sequence[Pair]) -> list[Probe]:
-        return [Probe(self._child(s, a), "/".join(canonical((*path_of(s), a)))) for s, a in pairs]
-
-    async def expand(self, pairs: Sequence[Pair]) -> list[Expansion]:
+    async def expand(self, pairs: Sequence[Pair]) -> list[Transition]:
         if self.delay:
             await asyncio.sleep(self.delay)
         self.expand_calls.append(list(pairs))
@@ -86,7 +98,11 @@ class FakeWorld:
             if self.plant_on_render == path and times == 1:
                 child = child + b"?"  # the rendered child differs from its probe
             self._renders += 1
-            out.append(Expansion(a, child, "/".join(canonical(path)), image(path)))
+            out.append(
+                Transition(
+                    child, "/".join(canonical(path)), self._actions(child), image(path, self.thumbnail), action=a
+                )
+            )
         return out
 
 

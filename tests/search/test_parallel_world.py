@@ -73,7 +73,7 @@ def test_answer_sees_one_view_per_depth_of_the_current_top_route() -> None:
     for route in answerer.routes:
         assert [len(p) for p in route] == list(range(len(route)))  # one observation per depth
         assert all(route[i + 1][:i] == route[i][:i] for i in range(len(route) - 1))  # one chain
-    assert result.route == list(answerer.routes[-1][-1])
+    assert tuple(result.route) == answerer.routes[-1][-1]
 
 
 def test_stop_rule_is_strict_and_needs_a_valid_answer() -> None:
@@ -130,14 +130,14 @@ def test_replay_verify_catches_a_planted_mismatch() -> None:
     assert result.to_dict()["replay_faults"] == [f"step 1: replay of {A!r} gave a different state than its candidate"]
     quiet = FakeWorld()
     quiet.plant_on_replay = (A,)
-    off = run(SearchConfig(max_steps=1, replay="off"), quiet, ScriptedVerifier(), ScriptedAnswerer(LOW))
+    off = run(SearchConfig(max_steps=1, replay="trust"), quiet, ScriptedVerifier(), ScriptedAnswerer(LOW))
     assert off.stats.replay_mismatches == 0 and len(quiet.expand_calls) == 1
 
 
 def test_a_rendered_child_that_differs_from_its_probe_is_a_counted_fault() -> None:
     world = FakeWorld()
     world.plant_on_render = (B,)
-    result = run(SearchConfig(max_steps=1, replay="off"), world, ScriptedVerifier(), ScriptedAnswerer(LOW))
+    result = run(SearchConfig(max_steps=1, replay="trust"), world, ScriptedVerifier(), ScriptedAnswerer(LOW))
     assert [(f.kind, f.step, f.action) for f in result.replay_faults] == [("probe mismatch", 1, B)]
     assert result.stats.replay_mismatches == 1
     assert result.to_dict()["replay_faults"] == [f"step 1: {B!r} gave a different state when rendered than when probed"]
@@ -146,13 +146,13 @@ def test_a_rendered_child_that_differs_from_its_probe_is_a_counted_fault() -> No
 def test_duplicate_worlds_are_neither_rendered_nor_ranked() -> None:
     world = FakeWorld(lambda path: [L, R, B])
     verifier = ScriptedVerifier(lambda path: path)
-    cfg = SearchConfig(max_steps=2, schedule=ScheduleConfig(kind="fixed", fixed_k=3), replay="off")
+    cfg = SearchConfig(max_steps=2, schedule=ScheduleConfig(kind="fixed", fixed_k=3), replay="trust")
     result = run(cfg, world, verifier, ScriptedAnswerer(LOW))
     # step 2: L->R and R->L return to the root's world
     assert result.steps[1].duplicates == 2
     ranked = [p for call in verifier.calls for p in call]
     assert (L, R) not in ranked and (R, L) not in ranked
-    rendered = [path_of(s + b"/" + a.encode()) for call in world.expand_calls for s, a in call]
+    rendered = [path_of(s + b"/" + a.name.encode()) for call in world.expand_calls for s, a in call]
     assert (L, R) not in rendered
     dupes = [n for n in result.nodes if n["pruned"] == "duplicate"]
     assert {n["duplicate_of"] for n in dupes} == {0} and result.stats.duplicates_pruned == 2
@@ -188,3 +188,20 @@ def test_the_search_never_grades() -> None:
     """Grading is the caller's: the driver answers and parses but leaves ``correct`` unset."""
     result = run(SearchConfig(), FakeWorld(), ScriptedVerifier(), ScriptedAnswerer([("pencil", 0.95)]))
     assert result.parsed == "pencil" and result.correct is None
+
+
+@pytest.mark.parametrize("dedupe", [True, False])
+def test_replay_modes_decide_alike_and_trust_simulates_each_kept_child_once(dedupe: bool) -> None:
+    script = [("unknown", 0.2), ("pencil", 0.6), ("pencil", 0.9)]
+    results, worlds = {}, {}
+    for mode in ("always", "verify", "trust"):
+        worlds[mode] = FakeWorld()
+        cfg = SearchConfig(replay=mode, dedupe=dedupe, speculate=False)  # type: ignore[arg-type]
+        results[mode] = run(cfg, worlds[mode], ScriptedVerifier(), ScriptedAnswerer(script))
+    assert results["always"].decisions() == results["verify"].decisions() == results["trust"].decisions()
+    # one expand call per step in trust mode; the replaying modes add one per step
+    steps = results["trust"].stats.steps
+    assert len(worlds["trust"].expand_calls) == steps
+    assert len(worlds["always"].expand_calls) == len(worlds["verify"].expand_calls) == 2 * steps
+    kept = sum(len(s.kept) for s in results["trust"].steps)
+    assert worlds["always"].renders - worlds["trust"].renders == kept
