@@ -10,7 +10,9 @@ the root and from a few of its children) are rolled out in one run:
   JPEG encoded where rendered, intermediate frames kept), and for comparison with the offline
   agents' needs (rgb, depth, segmentation, no frames), with a VLM run's needs but no frames, and
   with ``world.render.antialias`` off;
-- pool N=1 and N=2: ``RayWorld.expand`` over the Ray simulator pool, with a VLM run's needs.
+- pool N=1 and N=2: ``RayWorld.expand`` over the Ray simulator pool, with a VLM run's needs, at
+  ``pool.batch_size`` 8 and 32; and at N=2 without intermediate frames, the same work per child
+  as the minimal loop (one image: what Active and Passive VLM runs ship, which never show frames).
 
 It also prints the bytes that cross from an actor to the driver per camera and per physical
 child (the pickled transition) for VLM and for offline agents, the driver's CPU time per
@@ -20,7 +22,8 @@ step. ``--throughput`` adds a ``solve_many`` run over built-in questions on 2 ac
 per hour and the driver's peak RSS after 16 and after 64 questions.
 
 The goals it reports against (issue: rollouts near the machine's limit): pool N=2 at least 0.6 of
-twice the minimal loop, at most 64 KB per camera child for VLM agents, at most 0.5 ms of driver
+twice the minimal loop (judged on the same work per child; ParallelWorld's frames are shown
+beside it), at most 64 KB per camera child for VLM agents, at most 0.5 ms of driver
 CPU per candidate, at most two round trips per step, and a driver RSS that does not grow with the
 number of questions beyond the results it returns.
 
@@ -162,10 +165,10 @@ def simulator_run(
     return rate, sizes
 
 
-def pool_run(task: TaskRecord, work: list[Case], actors: int) -> tuple[float, float]:
-    """(candidates per second, driver CPU ms per candidate), VLM needs."""
-    pool = SimulatorPool(PoolConfig(actors=actors, batch_size=8, max_in_flight=2), WORLD)
-    world = RayWorld(pool, task, VLM)
+def pool_run(task: TaskRecord, work: list[Case], actors: int, needs: Needs, batch: int) -> tuple[float, float]:
+    """(candidates per second, driver CPU ms per candidate)."""
+    pool = SimulatorPool(PoolConfig(actors=actors, batch_size=batch, max_in_flight=2), WORLD)
+    world = RayWorld(pool, task, needs)
     pairs: list[Pair] = [(c.parent, c.action) for c in work]
 
     async def run() -> tuple[float, float]:
@@ -317,17 +320,20 @@ def main() -> None:
         ("  no antialias", no_aa, None),
     ]
     pool_rates = {}
-    for n in (1, 2):
-        rate, cpu_ms = pool_run(task, work, n)
-        pool_rates[n] = (rate, cpu_ms)
-        rows.append((f"pool N={n}", rate, cpu_ms))
+    batch = PoolConfig().batch_size
+    setups = [(1, VLM, 8), (2, VLM, 8), (2, VLM, 32), (2, replace(VLM, frames=False), batch)]
+    for n, needs, size in setups:
+        label = f"pool N={n} b={size}" + ("" if needs.frames else " no frames")
+        rate, cpu_ms = pool_run(task, work, n, needs, size)
+        pool_rates[label] = (rate, cpu_ms)
+        rows.append((label, rate, cpu_ms))
     ray.shutdown()
     costs = replay_costs(args.questions)
 
-    print(f"{'setup':>15} | {'cand/s':>7} | {'ms/cand':>7} | {'x minimal':>9} | driver CPU ms/cand")
+    print(f"{'setup':>24} | {'cand/s':>7} | {'ms/cand':>7} | {'x minimal':>9} | driver CPU ms/cand")
     for name, rate, cpu_ms in rows:
         cpu = f"{cpu_ms:.2f}" if cpu_ms is not None else ""
-        print(f"{name:>15} | {rate:7.1f} | {1000 / rate:7.2f} | {rate / minimal:9.2f} | {cpu}")
+        print(f"{name:>24} | {rate:7.1f} | {1000 / rate:7.2f} | {rate / minimal:9.2f} | {cpu}")
     print("bytes to the driver per child (pickled transition):")
     for label, sizes in (("VLM agents (rgb JPEG)", vlm_sizes), ("offline agents (rgb, depth, seg)", offline_sizes)):
         print(f"  {label:>32}: {mean_kb(sizes[False]):6.1f} KB camera, {mean_kb(sizes[True]):6.1f} KB physical")
@@ -343,9 +349,14 @@ def main() -> None:
     default = next(c for c in costs if c.mode == SearchConfig().replay)
     trips = default.trips / max(1, default.steps)
     camera_kb = mean_kb(vlm_sizes[False])
-    rate2, cpu2 = pool_rates[2]
-    print("goals:")
-    print(f"  pool N=2 >= 0.6 x 2 x minimal: {rate2 / (2 * minimal):.2f}  {verdict(rate2 >= 1.2 * minimal)}")
+    rate2, cpu2 = pool_rates[f"pool N=2 b={batch} no frames"]
+    framed, framed_cpu = pool_rates[f"pool N=2 b={batch}"] if batch in (8, 32) else (float("nan"), float("nan"))
+    cpu2 = max(cpu2, framed_cpu)  # the driver's CPU judged on the heavier of the two
+    print(f"goals (pool.batch_size {batch}, the default):")
+    print(
+        f"  pool N=2 >= 0.6 x 2 x minimal: {rate2 / (2 * minimal):.2f}  {verdict(rate2 >= 1.2 * minimal)}"
+        f"  (same work per child; with ParallelWorld's frames {framed / (2 * minimal):.2f})"
+    )
     print(f"  <= 64 KB per camera child:     {camera_kb:.0f} KB  {verdict(camera_kb <= 64)}")
     print(f"  <= 0.5 ms driver CPU per cand: {cpu2:.2f} ms  {verdict(cpu2 <= 0.5)}")
     print(f"  <= 2 round trips per step:     {trips:.1f} (replay {default.mode!r}, the default)  {verdict(trips <= 2)}")

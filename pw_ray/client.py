@@ -50,11 +50,18 @@ def _schedule(value: Any) -> ScheduleConfig:
     raise ConfigError(f"schedule must be 'alternating', 'fixed', an int K or a mapping, got {value!r}")
 
 
-def _needs(agents: Needs, search: SearchConfig) -> Needs:
+def _needs(agents: Needs, search: SearchConfig, method: str) -> Needs:
     """What the world renders and ships for one solve: what its agents use, plus what the trace
-    keeps (route images, PNG unless the agents' images are encoded already; thumbnails)."""
-    image = agents.image if agents.image != "none" or not search.route_images else "png"
-    return replace(agents, image=image, thumbnail=search.thumbnails)
+    keeps (route images and thumbnails).
+
+    Route images are the agents' own encoding where they have one; otherwise a JPEG, because the
+    actor cannot know which candidates will end on the route and so encodes every one (a JPEG is
+    ~1 ms at 320x240 where a PNG costs ~10 ms, more than the render). Intermediate frames only
+    where a prompt reads them: ParallelWorld's verifier; Active and Passive never show them.
+    """
+    image = agents.image if agents.image != "none" or not search.route_images else "jpeg"
+    frames = agents.frames and method == "parallelworld"
+    return replace(agents, image=image, thumbnail=search.thumbnails, frames=frames)
 
 
 def _account(result: SolveResult, ledger: Ledger) -> None:
@@ -281,7 +288,7 @@ class ParallelWorld:
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
         search = search or self.config.search
-        world = self._world(task, _needs(backend.agents.needs, search))
+        world = self._world(task, _needs(backend.agents.needs, search, method))
         # one ledger per solve: concurrent solves of the same task id keep separate accounts
         ledger = backend.vlm.account() if backend.vlm is not None else contextlib.nullcontext(None)
         if progress is not None:

@@ -192,7 +192,8 @@ class SearchConfig(_Section):
     speculate: bool = True
     """Run the answer call for step t while step t+1 expands; results are identical either way."""
     route_images: bool = False
-    """Return the final route's images as PNG bytes in ``SolveResult.route_images`` (for traces)."""
+    """Return the final route's images in ``SolveResult.route_images`` (for traces): encoded on the
+    actors, as the VLM saw them (``provider.image_format``) or, for agents that read raw arrays, JPEG."""
     thumbnails: int = Field(0, ge=0, le=1280)
     """Keep a JPEG of every rendered candidate, at most this many pixels on its longer side, in
     ``SolveResult.thumbnails`` (for traces and the report); 0 = off."""
@@ -217,8 +218,10 @@ class PoolConfig(_Section):
     process (no Ray; for debugging)."""
     actors: int = Field(2, ge=1)
     """Simulator actors (each takes one CPU)."""
-    batch_size: int = Field(8, ge=1)
-    """(parent, action) pairs per actor call."""
+    batch_size: int = Field(32, ge=1)
+    """Most (parent, action) pairs per actor call; a step's pairs are split evenly over the
+    actors up to this size. Each call costs the driver Ray's per-call overhead, so fewer, larger
+    calls cost less of its CPU (benchmarks/rollout_bench.py compares 8 and 32)."""
     max_in_flight: int = Field(2, ge=1)
     """Calls queued per actor at once."""
     call_timeout_s: float = Field(120.0, gt=0)
@@ -284,6 +287,10 @@ class ProviderConfig(_Section):
     """Retries of a transient failure."""
     max_server_delay_s: float = Field(120.0, ge=0)
     """Longest server-requested retry delay honoured; a longer one fails the call."""
+    max_limiter_wait_s: float = Field(3600.0, gt=0)
+    """Longest one call may wait on the cluster's shared rate limiter before it fails (a
+    question's deadline, not a rate: a longer wait means a stuck limiter or a run far over its
+    quota). The wait does not count against the worker's own call timeout."""
     requests_per_minute: int = Field(500, ge=1)
     """Cluster-wide request limit per model."""
     tokens_per_minute: int = Field(2_000_000, ge=1)
@@ -357,7 +364,7 @@ class BenchConfig(_Section):
     traces: bool = True
     """Write a trace per (variant, question): tree, route, checkpoints."""
     images: bool = True
-    """Write the route's images as PNG next to each trace."""
+    """Write the route's images next to each trace (JPEG, or PNG where ``provider.image_format`` asks)."""
     thumbnails: int = Field(96, ge=0, le=1280)
     """With ``images``: also write a JPEG thumbnail of every candidate of the tree (longer side in
     pixels; 0 = off) next to each trace, for the report's tree."""

@@ -194,3 +194,19 @@ def test_interrupting_solve_in_a_notebook_stops_the_search() -> None:
     _in_a_notebook_loop(cell)
     assert not any(t.name == "pw-ray-solve" for t in threading.enumerate())  # nothing runs on
     assert 1 <= (progress.step or 0) < 6
+
+
+def test_what_a_solve_renders_follows_its_agents_and_method() -> None:
+    """Raw-array agents get JPEG route images (not a PNG of every candidate); frames only where
+    ParallelWorld's verifier reads them."""
+    from pw_ray.client import _needs
+    from pw_ray.config import SearchConfig
+    from pw_ray.world.observation import Needs
+
+    offline = Needs(frames=False)
+    traced = SearchConfig(route_images=True, thumbnails=64)
+    assert _needs(offline, traced, "parallelworld") == Needs(image="jpeg", thumbnail=64, frames=False)
+    assert _needs(offline, SearchConfig(), "active").image == "none"
+    vlm = Needs(channels=(), image="png", frames=True)
+    assert _needs(vlm, traced, "parallelworld").image == "png" and _needs(vlm, traced, "parallelworld").frames
+    assert not _needs(vlm, traced, "active").frames and not _needs(vlm, traced, "passive").frames

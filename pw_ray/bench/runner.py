@@ -323,7 +323,7 @@ def _write_trace(out: Path, variant: VariantConfig, task: TaskRecord, result: So
     folder.mkdir(parents=True, exist_ok=True)
     images = []
     for depth, data in enumerate(result.route_images):
-        # as the actors encoded them: PNG, or the JPEG a VLM run's models saw
+        # as the actors encoded them: JPEG, or PNG where provider.image_format asked for it
         suffix = "jpg" if data.startswith(JPEG_MAGIC) else "png"
         name = f"route_{depth:02d}.{suffix}"
         (folder / name).write_bytes(data)

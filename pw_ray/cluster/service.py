@@ -30,11 +30,12 @@ class WorldService:
         return replace(root, seconds=time.perf_counter() - clock)
 
     def probe(self, pairs: Sequence[Pair]) -> list[Transition]:
-        """The children of ``pairs`` without rendering: state, key and executable actions."""
+        """The children of ``pairs`` without rendering: state and key only. The search probes to
+        find duplicate worlds; a child it keeps is expanded, which lists its actions."""
         out = []
         for state, action in pairs:
             clock = time.perf_counter()
-            child = self.sim.advance(state, action)
+            child = self.sim.advance(state, action, with_actions=False)
             out.append(replace(child, seconds=time.perf_counter() - clock))
         return out
 
@@ -46,10 +47,6 @@ class WorldService:
             child = self.sim.step(state, action, needs)
             out.append(replace(child, seconds=time.perf_counter() - clock))
         return out
-
-    @property
-    def render_passes(self) -> int:
-        return self.sim.render_passes
 
     def close(self) -> None:
         self.sim.close()

@@ -29,7 +29,8 @@ class TaskWorld(Protocol):
         ...
 
     async def probe(self, pairs: Sequence[Pair]) -> list[Transition]:
-        """The children of ``pairs`` without rendering (``observation`` is ``None``), in order."""
+        """The children of ``pairs`` without rendering (``observation`` is ``None``), in order: their
+        states and keys (``actions`` may be empty: a probed child that is kept is expanded)."""
         ...
 
     async def expand(self, pairs: Sequence[Pair]) -> list[Transition]:

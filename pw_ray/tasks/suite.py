@@ -133,8 +133,7 @@ def _side_on(near: tuple[float, float], far: tuple[float, float]) -> tuple[str, 
     mid = ((near[0] + far[0]) / 2, (near[1] + far[1]) / 2)
     forward = round((mid[0] - START_POS[0]) / MOVE_STEP)
     # sideways first: going forward first would pass right above the pair
-    route = _route((mid[0], mid[1], TABLE_TOP + 0.03), forward=forward, left=3)
-    return tuple(a for a in route if a == "move_left") + tuple(a for a in route if a != "move_left")
+    return _sideways_first(_route((mid[0], mid[1], TABLE_TOP + 0.03), forward=forward, left=3))
 
 
 @dataclass(frozen=True)

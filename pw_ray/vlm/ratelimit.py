@@ -391,7 +391,7 @@ class ClusterLimiter:
 
 async def _wait(ref: Any, timeout: float | None) -> Any:
     # a grant has no timeout of its own: waiting is the limiter's job, and a dead limiter fails
-    # the wait at once; the worker pool's call timeout bounds the whole call
+    # the wait at once; the worker pool bounds the wait (provider.max_limiter_wait_s)
     return await asyncio.wait_for(asyncio.wrap_future(ref.future()), timeout)
 
 

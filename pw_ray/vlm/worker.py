@@ -243,13 +243,15 @@ class VLMWorkerPool:
     async def _reply(self, worker: Any, ref: Any, call: str) -> Reply:
         """The call's reply; :class:`asyncio.TimeoutError` once its time off the limiter passes
         :attr:`timeout_s`, or when the worker cannot say within that time how long the call has
-        been on the limiter (a wedged worker)."""
+        been on the limiter (a wedged worker); :class:`VLMWorkerError` once its time on the
+        limiter passes ``provider.max_limiter_wait_s``."""
         loop = asyncio.get_running_loop()
         future = asyncio.wrap_future(ref.future())
-        start, working = loop.time(), 0.0
+        start, wake = loop.time(), self.timeout_s
+        bound = self.config.max_limiter_wait_s
         try:
             while True:
-                done, _ = await asyncio.wait({future}, timeout=self.timeout_s - working)
+                done, _ = await asyncio.wait({future}, timeout=wake)
                 if done:
                     reply: Reply = future.result()
                     return reply
@@ -258,6 +260,17 @@ class VLMWorkerPool:
                 working = loop.time() - start - on_limiter
                 if working >= self.timeout_s and not future.done():
                     raise asyncio.TimeoutError
+                if on_limiter >= bound and not future.done():
+                    # not the worker's fault, so no replacement: this call fails with the reason
+                    import ray
+
+                    with contextlib.suppress(Exception):
+                        ray.cancel(ref)
+                    raise VLMWorkerError(
+                        f"provider {self.config.name!r}: a call waited {on_limiter:.0f} s on the shared rate "
+                        f"limiter (provider.max_limiter_wait_s = {bound:g})"
+                    )
+                wake = min(self.timeout_s - working, bound - on_limiter)  # the nearer of the two bounds
         finally:
             future.cancel()
 

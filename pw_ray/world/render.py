@@ -138,7 +138,7 @@ class SceneRenderer:
         self._config = config
         self._contexts: dict[bool, _Context] = {}
         self.passes = 0
-        """Render passes made so far (for the benchmarks)."""
+        """Render passes made so far (tests check that a pass is made only for a channel asked for)."""
 
     def _context(self, multisample: bool) -> _Context:
         ctx = self._contexts.get(multisample)

@@ -201,14 +201,16 @@ class Simulator:
         act, child, frames, steps, at_rest = self._act(state, action, needs if needs.frames else None)
         return self._transition(child, act, needs, frames=frames, steps=steps, at_rest=at_rest)
 
-    def advance(self, state: bytes, action: Action | str) -> Transition:
+    def advance(self, state: bytes, action: Action | str, *, with_actions: bool = True) -> Transition:
         """Like :meth:`step` but without rendering (its ``observation`` is ``None``).
 
         Cheap enough to find duplicate worlds before paying for their images; :meth:`step` on the
-        same inputs gives the same child bytes.
+        same inputs gives the same child bytes. ``with_actions=False`` leaves ``actions`` empty
+        and skips their precondition checks (the camera body's path checks: ~2 ms a child), for
+        callers that only compare worlds.
         """
         act, child, _, steps, at_rest = self._act(state, action, None)
-        return self._transition(child, act, None, steps=steps, at_rest=at_rest)
+        return self._transition(child, act, None, steps=steps, at_rest=at_rest, with_actions=with_actions)
 
     def _act(
         self, state: bytes, action: Action | str, frame_needs: Needs | None
@@ -550,6 +552,7 @@ class Simulator:
         frames: Sequence[Observation] = (),
         steps: int = 0,
         at_rest: bool = True,
+        with_actions: bool = True,
     ) -> Transition:
         """The transition to ``ws`` (loaded in ``data``), rendered with ``needs`` unless ``None``."""
         obs = None if needs is None else self._renderer.render(self.data, ws.p, needs)
@@ -567,7 +570,7 @@ class Simulator:
         return Transition(
             state=ws.encode(self.scene.fingerprint),
             key=_world_key(ws),
-            actions=self._executable(ws),
+            actions=self._executable(ws) if with_actions else (),
             observation=obs,
             info=info,
             frames=(*frames, obs) if physical and obs is not None and needs is not None and needs.frames else (),

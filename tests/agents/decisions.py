@@ -41,7 +41,7 @@ def decisions(task: TaskRecord) -> dict[str, Any]:
     agents = build_agents("offline")
     out: dict[str, Any] = {}
     for method in ("active", "parallelworld"):
-        world = LocalWorld(task, WORLD)
+        world = LocalWorld(task, WORLD, agents.needs)  # what a run renders for these agents
         try:
             if method == "active":
                 result = asyncio.run(active(task, world, agents, ACTIVE))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import pickle
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -54,6 +55,20 @@ def test_vlm_needs_ship_one_jpeg_and_no_arrays(sim: Simulator) -> None:
     assert obs.image is not None and obs.image.media_type == "image/jpeg"
     assert decode_image(obs.image.data).shape == full.observation.rgb.shape
     assert len(pickle.dumps(vlm)) < len(pickle.dumps(full)) / 10
+
+
+def test_render_passes_follow_the_channels_asked_for(sim: Simulator) -> None:
+    """rgb alone is one pass; rgb and depth come from one pass, and segmentation (which also
+    marks the sky for depth) is the only second pass."""
+    root = sim.reset()
+    for needs, passes in (
+        (Needs(channels=(), image="jpeg"), 1),
+        (Needs(channels=("rgb",)), 1),
+        (Needs(channels=("rgb", "depth", "segmentation")), 2),
+    ):
+        before = sim.render_passes
+        sim.step(root.state, "turn_left", replace(needs, frames=False))
+        assert sim.render_passes - before == passes, needs
 
 
 def test_one_pass_depth_is_the_depth_mode_of_mujocos_renderer(sim: Simulator) -> None:

@@ -14,7 +14,7 @@ import pytest
 
 from pw_ray import ParallelWorld, load_tasks
 from pw_ray.config import ProviderConfig, WorldConfig
-from pw_ray.errors import PwRayError, VLMRequestError
+from pw_ray.errors import PwRayError, VLMRequestError, VLMWorkerError
 from pw_ray.vlm.messages import Prompt
 from pw_ray.vlm.presets import load_preset
 from pw_ray.vlm.ratelimit import existing_limiter, limiter_actor
@@ -173,6 +173,25 @@ def test_a_slow_limiter_is_not_a_failed_worker(ray_cluster: object) -> None:
         finally:
             pool.close()
     assert existing_limiter("slow-limiter", "m") is None
+
+
+def test_a_wait_on_the_limiter_past_its_bound_fails_the_call_and_replaces_nobody(ray_cluster: object) -> None:
+    import ray
+
+    with LoopbackServer() as server:
+        cfg = provider(server, "stuck-limiter", window_s=0.2, timeout_s=5.0, max_server_delay_s=0.0, max_retries=0)
+        cfg = cfg.model_copy(update={"max_limiter_wait_s": 0.5})
+        pool = VLMWorkerPool(cfg, ["m"], 1)
+        try:
+            ray.get(pool.handles[0].__ray_ready__.remote(), timeout=60)
+            limiter = limiter_actor("stuck-limiter", "m", limits_of(cfg))
+            ray.get(limiter.pause.remote(30.0), timeout=30)
+            with pytest.raises(VLMWorkerError, match="max_limiter_wait_s"):
+                asyncio.run(gather_calls(pool, 1))
+            assert pool.replaced == 0 and server.arrivals == []
+        finally:
+            pool.close()
+    assert existing_limiter("stuck-limiter", "m") is None
 
 
 def test_closing_one_of_two_clients_sharing_a_provider(ray_cluster: object) -> None:
