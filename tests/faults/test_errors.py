@@ -28,7 +28,9 @@ def test_the_tree_is_closed_and_drawn() -> None:
     for module in pkgutil.walk_packages(pw_ray.__path__, "pw_ray."):
         if not module.name.endswith("__main__"):  # importing it would run the command
             importlib.import_module(module.name)
-    tree = list(_subclasses(PwRayError))
+    # Ray re-raises an actor's error as a class it makes on the fly, RayTaskError(TheError),
+    # deriving from both; those wrappers are Ray's, made by earlier tests in this process
+    tree = [c for c in _subclasses(PwRayError) if not c.__name__.startswith("RayTaskError(")]
     assert {"PoolError", "UnknownTaskKey", "BenchError", "RunLockedError", "ConfigError"} <= {c.__name__ for c in tree}
     drawing = errors.__doc__ or ""
     for cls in tree:
