@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import asyncio
 from collections.abc import Sequence
 
 from pw_ray.agents.base import AnswerReply, Question, View
+from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.handlers import HANDLERS, UNKNOWN, Evidence, guess
 from pw_ray.agents.offline.kinds import classify
@@ -19,7 +19,7 @@ class OfflineAnswerer:
 
     async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
         # CPU work in a thread, so the search's simulator calls overlap with it
-        return await asyncio.to_thread(self.answer_sync, question, route, force=force)
+        return await measure(self.answer_sync, question, route, force=force)
 
     def answer_sync(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
         reply = HANDLERS[classify(question)](Evidence(question, route, self.calibration)) if route else None

@@ -12,13 +12,13 @@ option on the slope in turn.
 
 from __future__ import annotations
 
-import asyncio
 import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from pw_ray.agents.base import ActiveReply, Question, View
+from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.answerer import OfflineAnswerer
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.kinds import QuestionKind, classify
@@ -81,7 +81,7 @@ class OfflineActivePolicy:
         self._answerer = OfflineAnswerer(calibration)
 
     async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
-        return await asyncio.to_thread(self.act_sync, question, history, actions)
+        return await measure(self.act_sync, question, history, actions)
 
     def act_sync(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
         reply = self._answerer.answer_sync(question, history)

@@ -11,12 +11,12 @@ somewhere new). Ties keep the candidates' order.
 
 from __future__ import annotations
 
-import asyncio
 from collections.abc import Sequence
 
 import numpy as np
 
 from pw_ray.agents.base import Candidate, Question, View
+from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.kinds import classify, needs_interaction
 from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
@@ -67,7 +67,7 @@ class OfflineVerifier:
         self.calibration = calibration
 
     async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
-        return await asyncio.to_thread(self.rank_sync, question, history, candidates)
+        return await measure(self.rank_sync, question, history, candidates)
 
     def rank_sync(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
         maps: dict[tuple[int, ...], OccupancyMap | None] = {}
