@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pw_ray.world.actions import Kind
+
 #: Decimal places positions are rounded to after a move, so that a move and its reverse
 #: return to bit-identical positions despite cos/sin rounding.
 POSITION_DECIMALS = 9
@@ -80,6 +82,21 @@ class CameraPose:
         yaw = math.degrees(math.atan2(d[1], d[0]))
         pitch = math.degrees(math.atan2(d[2], math.hypot(d[0], d[1])))
         return cls(pos=pos, yaw=round(yaw, 6), pitch=round(pitch, 6))
+
+
+def move_delta(pose: CameraPose, kind: Kind, step: float) -> np.ndarray | None:
+    """The displacement of camera move ``kind`` from ``pose`` by ``step`` metres: level moves
+    follow the camera's heading, up and down are vertical (``None`` for any other action)."""
+    moves = {
+        Kind.MOVE_FORWARD: pose.forward,
+        Kind.MOVE_BACKWARD: lambda: -pose.forward(),
+        Kind.MOVE_LEFT: pose.left,
+        Kind.MOVE_RIGHT: lambda: -pose.left(),
+        Kind.MOVE_UP: lambda: np.array([0.0, 0.0, 1.0]),
+        Kind.MOVE_DOWN: lambda: np.array([0.0, 0.0, -1.0]),
+    }
+    direction = moves.get(kind)
+    return None if direction is None else direction() * step
 
 
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ import numpy as np
 from pw_ray.config import RunConfig, WorldConfig
 from pw_ray.errors import ActionNotExecutable, ConfigError, PwRayError
 from pw_ray.world.actions import CAMERA_KINDS, PHYSICAL_KINDS, PUSH_DIRECTIONS, Action, Kind, camera_actions
-from pw_ray.world.camera import CameraPose
+from pw_ray.world.camera import CameraPose, move_delta
 from pw_ray.world.observation import Needs, Observation
 from pw_ray.world.render import SceneRenderer
 from pw_ray.world.scene import (
@@ -372,17 +372,9 @@ class Simulator:
 
     def _camera_target(self, p: CameraPose, kind: Kind) -> CameraPose | None:
         cam = self.config.camera
-        step = cam.move_step
-        moves = {
-            Kind.MOVE_FORWARD: p.forward() * step,
-            Kind.MOVE_BACKWARD: -p.forward() * step,
-            Kind.MOVE_LEFT: p.left() * step,
-            Kind.MOVE_RIGHT: -p.left() * step,
-            Kind.MOVE_UP: np.array([0.0, 0.0, step]),
-            Kind.MOVE_DOWN: np.array([0.0, 0.0, -step]),
-        }
-        if kind in moves:
-            moved = p.moved(moves[kind])
+        delta = move_delta(p, kind, cam.move_step)
+        if delta is not None:
+            moved = p.moved(delta)
             return moved if self.scene.in_bounds(moved.pos) else None
         turn = cam.turn_step_deg
         if kind is Kind.TURN_LEFT:

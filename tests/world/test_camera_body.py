@@ -18,7 +18,7 @@ from pw_ray.errors import ActionNotExecutable, SceneError
 from pw_ray.tasks.suite import GENERATORS, generate
 from pw_ray.world.actions import Kind
 from pw_ray.world.builtin import BUILTIN_SCENES, builtin_scene
-from pw_ray.world.camera import CameraPose
+from pw_ray.world.camera import CameraPose, move_delta
 
 G = mujoco.mjtGeom
 MOVES = [k for k in Kind if k.value.startswith("move_")]
@@ -104,7 +104,9 @@ def test_random_camera_walks_never_cross_or_enter_geometry(which: str, world_con
             offered = {a.kind for a in sim.actions(state) if a.is_camera}
             sim.restore(state)
             for kind in MOVES:
-                target = ws.p.moved(_delta(ws.p, kind, step))
+                delta = move_delta(ws.p, kind, step)
+                assert delta is not None
+                target = ws.p.moved(delta)
                 if kind in offered:
                     free, why = _move_is_free(sim, here, np.asarray(target.pos))
                     assert free, f"{which}: offered {kind.value} from {ws.p} although {why}"
@@ -121,17 +123,6 @@ def test_random_camera_walks_never_cross_or_enter_geometry(which: str, world_con
             positions.add(sim.decode(state).p.pos)
         # the walk went places (not a camera stuck in a corner)
         assert len(positions) >= 8, positions
-
-
-def _delta(p: CameraPose, kind: Kind, step: float) -> np.ndarray:
-    return {
-        Kind.MOVE_FORWARD: p.forward() * step,
-        Kind.MOVE_BACKWARD: -p.forward() * step,
-        Kind.MOVE_LEFT: p.left() * step,
-        Kind.MOVE_RIGHT: -p.left() * step,
-        Kind.MOVE_UP: np.array([0.0, 0.0, step]),
-        Kind.MOVE_DOWN: np.array([0.0, 0.0, -step]),
-    }[kind]
 
 
 def _wall_scene(wall_x: float, thickness: float = 0.02) -> str:

@@ -27,22 +27,15 @@ from pw_ray.agents.offline.scene import by_option
 from pw_ray.agents.offline.verifier import route_map
 from pw_ray.agents.perception import merge, perceive
 from pw_ray.world.actions import Action, Kind
-from pw_ray.world.camera import CameraPose
+from pw_ray.world.camera import CameraPose, move_delta
 
 
 def predicted_pose(pose: CameraPose, action: Action, cal: Calibration = CALIBRATION) -> CameraPose | None:
     """Where a camera action takes the camera (``None`` for other actions)."""
-    step, turn = cal.move_step, cal.turn_step
-    moves = {
-        Kind.MOVE_FORWARD: pose.forward() * step,
-        Kind.MOVE_BACKWARD: -pose.forward() * step,
-        Kind.MOVE_LEFT: pose.left() * step,
-        Kind.MOVE_RIGHT: -pose.left() * step,
-        Kind.MOVE_UP: np.array([0.0, 0.0, step]),
-        Kind.MOVE_DOWN: np.array([0.0, 0.0, -step]),
-    }
-    if action.kind in moves:
-        return pose.moved(moves[action.kind])
+    turn = cal.turn_step
+    delta = move_delta(pose, action.kind, cal.move_step)
+    if delta is not None:
+        return pose.moved(delta)
     turns = {
         Kind.TURN_LEFT: (turn, 0.0),
         Kind.TURN_RIGHT: (-turn, 0.0),
