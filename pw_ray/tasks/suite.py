@@ -15,7 +15,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -800,23 +800,41 @@ def _container_contents(rng: np.random.Generator, index: int) -> dict[str, objec
         names[int(i)] = f"obj_{slot}"
         parts.append(_body(f"obj_{slot}", s, size, COLOURS[c], x, y, base=base))
         objects.append({"name": f"obj_{slot}", "category": s, "display_name": f"{c} {s}", "graspable": True})
-    options = [f"{bc} box" for bc in box_colours]
+    document = mjcf_document(f"container_contents_{index}", "", "".join(parts))
+    return _which_holder(
+        "box", box_colours, holder, f"{colour} {shape}", document, objects, names, _look_down_into(boxes[holder])
+    )
+
+
+def _which_holder(
+    kind: str,
+    colours: Sequence[str],
+    holder: int,
+    item: str,
+    document: str,
+    objects: list[dict[str, object]],
+    names: Sequence[str],
+    route: tuple[str, ...],
+) -> dict[str, object]:
+    """The record of "which of three ``kind``s (``kind_0..2``, by colour) holds ``item``":
+    ``names[:3]`` are the three hidden candidates, ``names[3]`` the decoy in view."""
+    options = [f"{c} {kind}" for c in colours]
     return {
-        "question": f"Which box holds the {colour} {shape}: the {options[0]}, the {options[1]} or the {options[2]}?",
+        "question": f"Which {kind} holds the {item}: the {options[0]}, the {options[1]} or the {options[2]}?",
         "answer": options[holder],
         "answer_type": "choice",
         "options": options,
         "mujoco": {
-            "mjcf": mjcf_document(f"container_contents_{index}", "", "".join(parts)),
+            "mjcf": document,
             "objects": objects,
             "actions": ["camera"],
-            "targets": [names[holder], f"box_{holder}"],
+            "targets": [names[holder], f"{kind}_{holder}"],
         },
         "witness": Witness(
             deciding=(names[holder],),
             hidden=tuple(names[:3]),
-            route=_look_down_into(boxes[holder]),
-            in_view=(names[3], "box_0", "box_1", "box_2"),
+            route=route,
+            in_view=(names[3], f"{kind}_0", f"{kind}_1", f"{kind}_2"),
         ),
     }
 
@@ -939,29 +957,14 @@ def _cabinet_contents(rng: np.random.Generator, index: int) -> dict[str, object]
         names[int(i)] = f"obj_{slot}"
         parts.append(_body(f"obj_{slot}", s, size, COLOURS[c], x, y))
         objects.append({"name": f"obj_{slot}", "category": s, "display_name": f"{c} {s}", "graspable": True})
-    options = [f"{cc} cabinet" for cc in cab_colours]
     at = spots[holder]
     forward = round((at[0] - START_POS[0]) / MOVE_STEP)
     route = _route((at[0], at[1], TABLE_TOP + 0.03), forward=forward, left=3 * sides[holder])
-    return {
-        "question": f"Which cabinet holds the {colour} {shape}: the {options[0]}, the {options[1]} or the {options[2]}?",
-        "answer": options[holder],
-        "answer_type": "choice",
-        "options": options,
-        "mujoco": {
-            "mjcf": mjcf_document(f"cabinet_contents_{index}", "", "".join(parts)),
-            "objects": objects,
-            "actions": ["camera"],
-            "targets": [names[holder], f"cabinet_{holder}"],
-        },
-        "witness": Witness(
-            deciding=(names[holder],),
-            hidden=tuple(names[:3]),
-            # sideways first: going forward first would pass just above the cabinets
-            route=_sideways_first(route),
-            in_view=(names[3], "cabinet_0", "cabinet_1", "cabinet_2"),
-        ),
-    }
+    document = mjcf_document(f"cabinet_contents_{index}", "", "".join(parts))
+    # sideways first: going forward first would pass just above the cabinets
+    return _which_holder(
+        "cabinet", cab_colours, holder, f"{colour} {shape}", document, objects, names, _sideways_first(route)
+    )
 
 
 #: A wall taller than the camera's start height (50 cm, its top 20 cm above the camera) across
