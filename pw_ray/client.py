@@ -17,7 +17,9 @@ from pathlib import Path
 from typing import Any
 
 from pw_ray._calls import check_options, check_task, check_tasks, run_sync
+from pw_ray._memory import release_freed_heap
 from pw_ray.agents import build_agents
+from pw_ray.agents.base import counting_queued
 from pw_ray.agents.vlm import Ledger, VLMBackend, vlm_agents
 from pw_ray.cluster.local import LocalWorld
 from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, validate
@@ -281,6 +283,21 @@ class ParallelWorld:
         (``offline``, ``vlm`` or a provider preset) for this call; ``progress``, if given, is kept
         up to date while the question runs (how far it got, also when it fails).
         """
+        try:
+            return await self._solve(task, method, search, agents, progress)
+        finally:
+            # the question's search tree is garbage now; without this the driver stays at the
+            # heaviest question's high-water mark (pw_ray/_memory.py)
+            release_freed_heap()
+
+    async def _solve(
+        self,
+        task: TaskRecord,
+        method: str | None,
+        search: SearchConfig | None,
+        agents: str | None,
+        progress: SolveProgress | None,
+    ) -> SolveResult:
         task = check_task(task, "solve()")
         check_options(method, search, agents, "solve()")
         backend = self._backend(agents or self.config.agents)
@@ -297,7 +314,7 @@ class ParallelWorld:
         timed, roles = TimedWorld(world, clock), timed_agents(backend.agents, clock)
         try:
             images = search.route_images
-            with ledger as spent:
+            with ledger as spent, counting_queued() as queued:
                 if progress is not None:
                     progress.ledger = spent
                 blind = task.without_answer()  # the search never holds the ground truth
@@ -310,7 +327,8 @@ class ParallelWorld:
             result.correct = score(task, result.parsed) if task.answer is not None else None
             if spent is not None:
                 _account(result, spent)
-            clock.fill(result.stats, limiter_wait_s=spent.limiter_wait_s if spent is not None else 0.0)
+            limiter_wait_s = spent.limiter_wait_s if spent is not None else 0.0
+            clock.fill(result.stats, limiter_wait_s=limiter_wait_s, queued_s=queued.seconds)
             return result
         finally:
             closing = getattr(world, "close", None)

@@ -11,7 +11,9 @@ text only inside a prompt (:mod:`pw_ray.agents.vlm`) and in traces.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -140,3 +142,34 @@ class Agents:
     policy: ActivePolicy
     needs: Needs = field(default_factory=Needs)
     """The channels the roles read (and in what form): the world renders and ships only these."""
+
+
+@dataclass
+class Queued:
+    """Seconds agent calls spent queued for a resource shared with other questions (the offline
+    agents' one thread) before their own work began: time the question waited, not time it used."""
+
+    seconds: float = 0.0
+
+
+_queued: ContextVar[Queued | None] = ContextVar("pw_ray_agents_queued", default=None)
+
+
+@contextmanager
+def counting_queued() -> Iterator[Queued]:
+    """Add up, for the agent calls made inside (in this task and the tasks it starts), what
+    :func:`note_queued` reports; a concurrent question in its own task keeps its own count."""
+    queued = Queued()
+    token = _queued.set(queued)
+    try:
+        yield queued
+    finally:
+        _queued.reset(token)
+
+
+def note_queued(seconds: float) -> None:
+    """Report that an agent call waited ``seconds`` for a shared resource before it began (a
+    no-op outside :func:`counting_queued`)."""
+    queued = _queued.get()
+    if queued is not None:
+        queued.seconds += seconds

@@ -4,7 +4,8 @@ A question's wall time depends on what else shares the simulators and the model 
 identical runs differed 2-4x per question). What it *used* does not: :class:`TimedWorld` adds up
 the simulator seconds the simulators measured themselves (``Transition.seconds`` of every
 probe and expansion: the work, not the queue in front of it), and :func:`timed_agents` the seconds
-spent inside agent calls. The search drivers need no change: they see the same interfaces.
+spent inside agent calls, less what the agents report as queued
+(:func:`~pw_ray.agents.base.counting_queued`) or as waiting for the rate limiter. The search drivers need no change: they see the same interfaces.
 
 Simulator work whose reply never arrives (a speculative step cancelled because the search
 stopped) is not counted: its seconds are not known here. An agent call counts until it returns
@@ -30,13 +31,15 @@ class Clock:
     sim_s: float = 0.0
     agent_s: float = 0.0
 
-    def fill(self, stats: Stats, limiter_wait_s: float | None) -> None:
+    def fill(self, stats: Stats, limiter_wait_s: float | None, queued_s: float = 0.0) -> None:
         """Write the busy-time fields of ``stats``.
 
         ``limiter_wait_s`` is the part of the agent seconds spent waiting for the rate limiter
-        (0 for agents without one, ``None`` when not measured); it is not busy time.
+        (0 for agents without one, ``None`` when not measured), ``queued_s`` the part spent
+        queued behind other questions' agent work (the offline agents' one thread); neither is
+        busy time.
         """
-        agent = self.agent_s - (limiter_wait_s or 0.0)
+        agent = self.agent_s - (limiter_wait_s or 0.0) - queued_s
         stats.sim_s = round(self.sim_s, 4)
         stats.agent_s = round(max(0.0, agent), 4)
         stats.limiter_wait_s = None if limiter_wait_s is None else round(limiter_wait_s, 4)

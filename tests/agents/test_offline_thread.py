@@ -20,6 +20,7 @@ from pw_ray.agents import (
     Question,
     View,
 )
+from pw_ray.agents.base import counting_queued
 from pw_ray.world.actions import Action
 
 QUESTION = Question("q", "Is there a mug?", ["yes", "no"], "multiple_choice", "c", "s")
@@ -58,3 +59,52 @@ def test_offline_agents_compute_on_one_thread_across_event_loops() -> None:
     assert len(threads) == 2 * 11
     assert len(set(threads)) == 1, f"agents ran on {len(set(threads))} threads"
     assert threads[0] != threading.main_thread().ident  # still off the event loop
+
+
+
+HELD_S = 0.2
+
+
+class Holding(OfflineAnswerer):
+    """An answer agent that keeps the shared thread until it is released."""
+
+    def __init__(self, holding: threading.Event, release: threading.Event) -> None:
+        super().__init__()
+        self.holding, self.release = holding, release
+
+    def answer_sync(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
+        self.holding.set()
+        self.release.wait(timeout=30)
+        return AnswerReply("yes", 1.0, "held")
+
+
+def test_a_call_queued_behind_another_questions_reports_its_wait_as_queued() -> None:
+    async def two_questions() -> tuple[float, float]:
+        holding, release = threading.Event(), threading.Event()
+
+        async def first() -> float:
+            with counting_queued() as queued:
+                await Holding(holding, release).answer(QUESTION, [])
+            return queued.seconds
+
+        async def second() -> float:
+            await asyncio.to_thread(holding.wait, 30)  # the first question holds the thread
+            with counting_queued() as queued:
+                call = asyncio.ensure_future(Answerer().answer(QUESTION, []))
+                await asyncio.sleep(0)  # the call is submitted, behind the first
+                await asyncio.sleep(HELD_S)
+                release.set()
+                await call
+            return queued.seconds
+
+        a, b = await asyncio.gather(first(), second())
+        return a, b
+
+    first, second = asyncio.run(two_questions())
+    # the second waited at least HELD_S for the first; the first's own work is not queued time
+    # and neither question sees the other's count
+    assert second >= HELD_S
+    assert first < second
+    with counting_queued() as outside:
+        pass
+    assert outside.seconds == 0.0

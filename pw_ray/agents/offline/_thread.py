@@ -8,17 +8,22 @@ arena and keeps the pages freed in it, so the driver's resident set grew with ev
 solved, even the same eight solved again (docs/search.md, "Throughput and the driver's
 memory"). One long-lived thread reuses the memory it freed. The work holds the GIL most of the
 time, so more threads bought the driver little.
+
+Questions solved concurrently queue for the thread; each call reports its time in the queue
+(:func:`~pw_ray.agents.base.note_queued`), so that a question's agent seconds are its own work.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextvars
-import functools
 import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import ParamSpec, TypeVar
+
+from pw_ray.agents.base import note_queued
 
 P = ParamSpec("P")
 T = TypeVar("T")
@@ -37,6 +42,17 @@ def _shared() -> ThreadPoolExecutor:
 
 async def measure(fn: Callable[P, T], /, *args: P.args, **kwargs: P.kwargs) -> T:
     """``fn(*args, **kwargs)`` on the offline agents' thread, in the caller's context (as
-    ``asyncio.to_thread`` does)."""
-    call = functools.partial(contextvars.copy_context().run, fn, *args, **kwargs)
-    return await asyncio.get_running_loop().run_in_executor(_shared(), call)
+    ``asyncio.to_thread`` does); the wait before it starts is reported as queued time."""
+    context = contextvars.copy_context()
+    submitted = time.perf_counter()
+    began: list[float] = []
+
+    def call() -> T:
+        began.append(time.perf_counter())
+        return context.run(fn, *args, **kwargs)
+
+    try:
+        return await asyncio.get_running_loop().run_in_executor(_shared(), call)
+    finally:
+        # a call cancelled before it began waited until now
+        note_queued((began[0] if began else time.perf_counter()) - submitted)
