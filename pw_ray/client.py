@@ -31,6 +31,7 @@ from pw_ray.search.result import SolveResult
 from pw_ray.search.timing import Clock, TimedWorld, timed_agents
 from pw_ray.tasks.answers import score
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.tasks.references import load_reference_images
 from pw_ray.vlm.messages import Prompt, Reply
 from pw_ray.vlm.presets import preflight, resolve_provider
 from pw_ray.world.observation import Needs
@@ -318,12 +319,13 @@ class ParallelWorld:
                 if progress is not None:
                     progress.ledger = spent
                 blind = task.without_answer()  # the search never holds the ground truth
+                refs = load_reference_images(task)
                 if method == "passive":
-                    result = await passive(blind, timed, roles, self.config.active, images=images)
+                    result = await passive(blind, timed, roles, self.config.active, images=images, references=refs)
                 elif method == "active":
-                    result = await active(blind, timed, roles, self.config.active, images=images)
+                    result = await active(blind, timed, roles, self.config.active, images=images, references=refs)
                 else:
-                    result = await ParallelWorldSearch(search, roles).solve(blind, timed)
+                    result = await ParallelWorldSearch(search, roles).solve(blind, timed, refs)
             result.correct = score(task, result.parsed) if task.answer is not None else None
             if spent is not None:
                 _account(result, spent)

@@ -20,7 +20,7 @@ from typing import Any, Protocol
 from pw_ray.errors import ActionError
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.actions import Action
-from pw_ray.world.observation import Needs, Observation
+from pw_ray.world.observation import EncodedImage, Needs, Observation
 
 
 @dataclass(frozen=True)
@@ -33,10 +33,11 @@ class Question:
     answer_type: str
     category: str
     subcategory: str
-    reference_images: tuple[Observation, ...] = field(default=(), repr=False)
+    reference_images: tuple[EncodedImage, ...] = field(default=(), repr=False)
+    """The task's reference images as stored (:func:`pw_ray.tasks.references.load_reference_images`)."""
 
     @classmethod
-    def from_task(cls, task: TaskRecord, reference_images: Sequence[Observation] = ()) -> Question:
+    def from_task(cls, task: TaskRecord, reference_images: Sequence[EncodedImage] = ()) -> Question:
         return cls(
             id=task.id,
             text=task.question,

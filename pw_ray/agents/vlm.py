@@ -179,6 +179,14 @@ def _question_text(q: Question) -> str:
     return "\n".join(lines)
 
 
+def _question_parts(q: Question) -> list[str | Image]:
+    """The question's text, then its reference images as the task stores them (PNG or JPEG,
+    both accepted by every provider, so never re-encoded)."""
+    parts: list[str | Image] = [_question_text(q)]
+    parts += [Image(f"reference {i + 1}", ref.data, ref.media_type) for i, ref in enumerate(q.reference_images)]
+    return parts
+
+
 def _confidence(value: Any) -> tuple[float, bool]:
     """Confidence clamped into [0, 1]; the flag says it had to be."""
     try:
@@ -253,8 +261,7 @@ def verifier_prompt(
 ) -> Prompt:
     """The verifier's prompt: the history route, then each candidate's actions, frames and image."""
     b = backend
-    parts: list[str | Image] = [_question_text(q)]
-    parts += [b.image(f"reference {i + 1}", obs) for i, obs in enumerate(q.reference_images)]
+    parts = _question_parts(q)
     for i, view in enumerate(history):
         parts.append(f"History step {i}: after actions {_names(view.actions) or ['(start)']}")
         parts.append(b.image(f"history {i}", view.observation))
@@ -269,8 +276,7 @@ def verifier_prompt(
 
 def answer_prompt(backend: VLMBackend, question: Question, route: Sequence[View], *, force: bool = False) -> Prompt:
     """The answer agent's prompt: reference images, then one image per step of the route."""
-    parts: list[str | Image] = [_question_text(question)]
-    parts += [backend.image(f"reference {i + 1}", obs) for i, obs in enumerate(question.reference_images)]
+    parts = _question_parts(question)
     parts += _route_parts(backend, route)
     ask = 'Return {"answer": "...", "confidence": 0.0-1.0, "reasoning": "..."}.'
     if force:
@@ -283,7 +289,7 @@ def active_prompt(
     backend: VLMBackend, question: Question, history: Sequence[View], actions: Sequence[Action]
 ) -> Prompt:
     """The Active policy's prompt: its history and the actions executable now."""
-    parts: list[str | Image] = [_question_text(question), *_route_parts(backend, history)]
+    parts = [*_question_parts(question), *_route_parts(backend, history)]
     parts.append("Executable actions: " + "; ".join(_names(actions)) + f"; {STOP}")
     parts.append('Return {"action": "...", "reasoning": "...", "answer": "...", "confidence": 0.0-1.0}.')
     return Prompt(ACTIVE_SYSTEM, tuple(parts), ACTIVE_SCHEMA, "step")

@@ -9,6 +9,7 @@ result says ``forced``.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 
 from pw_ray.agents.base import Question, View
 from pw_ray.config import ActiveConfig
@@ -18,6 +19,7 @@ from pw_ray.search.result import Checkpoint, SolveResult, Stats
 from pw_ray.tasks.answers import parse_answer
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.actions import Action
+from pw_ray.world.observation import EncodedImage
 
 
 def _result(
@@ -72,13 +74,14 @@ async def passive(
     config: ActiveConfig | None = None,
     *,
     images: bool = False,
+    references: Sequence[EncodedImage] = (),
 ) -> SolveResult:
     """Answer from the start view alone: its budget is zero steps, so an answer that is not
     valid with confidence >= ``config.threshold`` is followed at once by the forced final choice."""
     config = config or ActiveConfig()
     started = time.perf_counter()
     blind = task.without_answer()
-    question = Question.from_task(blind)
+    question = Question.from_task(blind, references)
     root = await world.reset()
     assert root.observation is not None, "reset renders the start view"
     views = [View((), root.observation)]
@@ -97,7 +100,13 @@ async def passive(
 
 
 async def active(
-    task: TaskRecord, world: TaskWorld, agents: Agents, config: ActiveConfig, *, images: bool = False
+    task: TaskRecord,
+    world: TaskWorld,
+    agents: Agents,
+    config: ActiveConfig,
+    *,
+    images: bool = False,
+    references: Sequence[EncodedImage] = (),
 ) -> SolveResult:
     """ESI-Bench-style Active Exploration: one model-chosen action per step.
 
@@ -108,7 +117,7 @@ async def active(
     """
     started = time.perf_counter()
     blind = task.without_answer()
-    question = Question.from_task(blind)
+    question = Question.from_task(blind, references)
     stats = Stats()
     root = await world.reset()
     assert root.observation is not None, "reset renders the start view"

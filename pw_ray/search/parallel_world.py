@@ -33,7 +33,7 @@ from pw_ray.search.tree import Node, route_views
 from pw_ray.tasks.answers import parse_answer
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.actions import Action
-from pw_ray.world.observation import Observation
+from pw_ray.world.observation import EncodedImage, Observation
 
 
 @dataclass
@@ -69,10 +69,11 @@ class ParallelWorldSearch:
         self.config = config
         self.agents = agents
 
-    async def solve(self, task: TaskRecord, world: TaskWorld) -> SolveResult:
+    async def solve(self, task: TaskRecord, world: TaskWorld, references: Sequence[EncodedImage] = ()) -> SolveResult:
+        """Search ``world`` for ``task``'s answer; ``references`` are its reference images."""
         started = time.perf_counter()
         blind = task.without_answer()
-        question = Question.from_task(blind)
+        question = Question.from_task(blind, references)
         stats = Stats()
         start = await world.reset()
         assert start.observation is not None, "reset renders the start view"

@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from pw_ray.config import WorldConfig
 from pw_ray.errors import TaskError
+from pw_ray.tasks.references import check_reference_images
 from pw_ray.world.registry import ObjectSpec
 
 if TYPE_CHECKING:
@@ -120,6 +121,10 @@ class TaskRecord(BaseModel):
             problems = "; ".join(_describe(err) for err in exc.errors())
             raise TaskError(f"{where}: record {rid}: {problems}") from exc
         record.mujoco  # validate the extension now, not when the world is built  # noqa: B018
+        try:
+            check_reference_images(record)
+        except TaskError as exc:
+            raise TaskError(f"{where}: {exc}") from exc
         return record
 
     # -- views --------------------------------------------------------------------------------

@@ -124,3 +124,37 @@ def test_the_documented_example_loads_and_runs(tmp_path: Path, world_config: Wor
     shutil.copy(tmp_path / "my_tasks.jsonl", moved / "my_tasks.jsonl")
     with pytest.raises(TaskError, match=r"metadata\.mujoco\.scene: MJCF file .*shelf\.xml.* does not exist"):
         Simulator.for_task(load_tasks(moved / "my_tasks.jsonl")[0], world_config)
+
+
+def _reference_task(tmp_path: Path, *names: str) -> Path:
+    record = {**GOOD, "metadata": {"mujoco": {"scene": "builtin:tabletop", "reference_images": list(names)}}}
+    return _write_jsonl(tmp_path / "refs.jsonl", [record])
+
+
+def test_reference_images_are_checked_at_load_and_read_as_stored(tmp_path: Path) -> None:
+    from PIL import Image
+
+    from pw_ray.tasks.references import load_reference_images
+
+    (tmp_path / "img").mkdir()
+    Image.new("RGB", (17, 11), (200, 30, 30)).save(tmp_path / "img" / "mug.png")
+    Image.new("RGB", (9, 5), (30, 30, 200)).save(tmp_path / "img" / "shelf.jpg", quality=80)
+    task = load_tasks(_reference_task(tmp_path, "img/mug.png", "img/shelf.jpg"))[0]
+    refs = load_reference_images(task)
+    assert [r.media_type for r in refs] == ["image/png", "image/jpeg"]  # from the bytes, not the name
+    assert refs[0].data == (tmp_path / "img" / "mug.png").read_bytes()
+    assert refs[1].data == (tmp_path / "img" / "shelf.jpg").read_bytes()
+    assert load_reference_images(load_tasks("builtin:mini")[0]) == ()
+
+
+def test_a_missing_or_unreadable_reference_image_names_record_entry_and_path(tmp_path: Path) -> None:
+    f = _reference_task(tmp_path, "gone.png")
+    with pytest.raises(TaskError, match=r"refs\.jsonl:1: record r1: metadata\.mujoco\.reference_images\[0\] "
+                                         r"'gone\.png': no such file: .*gone\.png"):  # fmt: skip
+        load_tasks(f)
+    (tmp_path / "notes.png").write_text("not an image")
+    f = _reference_task(tmp_path, "notes.png")
+    with pytest.raises(TaskError, match=r"reference_images\[0\] 'notes\.png': .*notes\.png is neither a PNG nor a JPEG"):
+        load_tasks(f)
+    tasks = load_tasks(f, skip_bad=True)
+    assert len(tasks) == 0 and "notes.png" in tasks.errors[0]

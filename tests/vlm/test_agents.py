@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import base64
 import json
 import logging
 import time
@@ -225,3 +226,53 @@ def test_active_over_a_vlm_ends_on_an_invalid_action_with_a_forced_choice() -> N
     assert result.route == [A] and result.stats.stop_reason == "invalid action"
     assert "'fly' is not an action name" in result.checkpoints[1].reasoning
     assert result.forced and result.answer == "straw"
+
+
+@pytest.mark.ray
+def test_reference_images_reach_the_model_as_stored(ray_cluster: object, tmp_path: Path) -> None:
+    """A task's reference images go to the model as the files hold them, before the views."""
+    from PIL import Image as PILImage
+
+    PILImage.new("RGB", (17, 11), (200, 30, 30)).save(tmp_path / "ref.png")
+    record = load_tasks("builtin:mini").by_id("occlusion-000").model_dump(mode="json")
+    record["metadata"]["mujoco"]["reference_images"] = ["ref.png"]
+    (tmp_path / "t.jsonl").write_text(json.dumps(record) + "\n")
+    task = load_tasks(tmp_path / "t.jsonl")[0]
+    answer = json.dumps({"answer": "cylinder", "confidence": 0.95, "reasoning": "seen"})
+    with LoopbackServer(reply_text=answer) as server:
+        provider = ProviderConfig(
+            name="loop-refs", base_url=server.url, api_key_env="PW_TEST_API_KEY", verifier_model="v", answer_model="a"
+        )
+        with ParallelWorld(agents="vlm", provider=provider, pool={"backend": "local"}) as pw:
+            result = pw.solve(task, method="passive")
+    assert result.parsed == "cylinder"
+    (arrival,) = server.arrivals
+    urls = [
+        part["image_url"]["url"]
+        for message in arrival.body["messages"]
+        if isinstance(message["content"], list)
+        for part in message["content"]
+        if part.get("type") == "image_url"
+    ]
+    stored = base64.b64encode((tmp_path / "ref.png").read_bytes()).decode()
+    assert urls[0] == f"data:image/png;base64,{stored}"  # the file itself, first
+    assert len(urls) == 2 and urls[1].startswith("data:image/jpeg;base64,")  # then the start view
+
+
+def test_every_role_sees_the_reference_images_first() -> None:
+    from pw_ray.agents.vlm import active_prompt, answer_prompt, verifier_prompt
+    from pw_ray.world.observation import EncodedImage
+
+    ref = EncodedImage(b"\x89PNG\r\n\x1a\nstored", "image/png")
+    question = Question("q1", "Which?", ["pencil", "straw"], "choice", "c", "s", reference_images=(ref,))
+    backend = VLMBackend(cfg(), Scripted("{}"))
+    view = View((), OBS)
+    prompts = [
+        verifier_prompt(backend, question, [view], [Candidate("1", View((OFFERED[0],), OBS))]),
+        answer_prompt(backend, question, [view]),
+        active_prompt(backend, question, [view], OFFERED),
+    ]
+    for prompt in prompts:
+        images = [p for p in prompt.parts if not isinstance(p, str)]
+        assert (images[0].label, images[0].data, images[0].mime) == ("reference 1", ref.data, "image/png")
+        assert len(images) >= 2  # then the views
