@@ -61,7 +61,6 @@ def test_offline_agents_compute_on_one_thread_across_event_loops() -> None:
     assert threads[0] != threading.main_thread().ident  # still off the event loop
 
 
-
 HELD_S = 0.2
 
 

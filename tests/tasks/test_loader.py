@@ -154,7 +154,9 @@ def test_a_missing_or_unreadable_reference_image_names_record_entry_and_path(tmp
         load_tasks(f)
     (tmp_path / "notes.png").write_text("not an image")
     f = _reference_task(tmp_path, "notes.png")
-    with pytest.raises(TaskError, match=r"reference_images\[0\] 'notes\.png': .*notes\.png is neither a PNG nor a JPEG"):
+    with pytest.raises(
+        TaskError, match=r"reference_images\[0\] 'notes\.png': .*notes\.png is neither a PNG nor a JPEG"
+    ):
         load_tasks(f)
     tasks = load_tasks(f, skip_bad=True)
     assert len(tasks) == 0 and "notes.png" in tasks.errors[0]
