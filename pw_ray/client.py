@@ -21,7 +21,6 @@ from pw_ray._memory import release_freed_heap
 from pw_ray.agents import build_agents
 from pw_ray.agents.base import counting_queued
 from pw_ray.agents.vlm import Ledger, VLMBackend, vlm_agents
-from pw_ray.cluster.local import LocalWorld
 from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, validate
 from pw_ray.errors import ConfigError
 from pw_ray.search.baselines import active, passive
@@ -264,6 +263,8 @@ class ParallelWorld:
     def _world(self, task: TaskRecord, needs: Needs) -> TaskWorld:
         pool = self._ensure_pool()
         if pool is None:
+            from pw_ray.cluster.local import LocalWorld  # MuJoCo in this process only when asked for
+
             return LocalWorld(task, self.config.world, needs)
         from pw_ray.cluster.world import RayWorld
 

@@ -19,7 +19,6 @@ from pw_ray.errors import UnknownTaskKey
 from pw_ray.search.interfaces import Pair
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.observation import Needs
-from pw_ray.world.simulator import Simulator
 from pw_ray.world.transition import Transition
 
 #: Simulators (and their renderers) one actor keeps open at a time.
@@ -43,6 +42,9 @@ class SimulatorActor:
         if world is None:
             if task is None:
                 raise UnknownTaskKey(key)
+            # imported here: the driver imports this module to declare the actor and needs no MuJoCo
+            from pw_ray.world.simulator import Simulator
+
             world = WorldService(Simulator.for_task(task, self._config))
             self._worlds[key] = world
             while len(self._worlds) > MAX_OPEN:

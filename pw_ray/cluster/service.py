@@ -9,11 +9,14 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 from pw_ray.search.interfaces import Pair
 from pw_ray.world.observation import Needs
-from pw_ray.world.simulator import Simulator
 from pw_ray.world.transition import Transition
+
+if TYPE_CHECKING:  # the driver imports this module through the pool; MuJoCo loads in the actors
+    from pw_ray.world.simulator import Simulator
 
 
 class WorldService:

@@ -1,4 +1,5 @@
-"""The search layer imports without Ray and MuJoCo (DESIGN section 2: dependencies point down)."""
+"""The search layer imports without Ray and MuJoCo (DESIGN section 2: dependencies point down), and
+a driver on the Ray pool without MuJoCo."""
 
 from __future__ import annotations
 
@@ -15,6 +16,16 @@ def test_importing_loads_neither_mujoco_nor_ray(module: str) -> None:
     code = f"import sys, {module}; print(sorted(m for m in ('mujoco', 'ray') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]", f"importing {module} loaded {out.strip()}"
+
+
+#: What a driver on the Ray pool imports: MuJoCo loads only in the simulator actors' processes.
+DRIVER = ["pw_ray.client", "pw_ray.cluster.world", "pw_ray.agents.offline", "pw_ray.bench.runner", "pw_ray.cli"]
+
+
+def test_a_driver_on_the_pool_does_not_load_mujoco() -> None:
+    code = f"import sys, {', '.join(DRIVER)}; print('mujoco' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
 
 
 def test_lazy_exports_resolve_and_list() -> None:
