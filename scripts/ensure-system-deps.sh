@@ -13,11 +13,17 @@ if ! { ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1' && ldconfig -p 2>/dev/nul
        && ldconfig -p 2>/dev/null | grep -q 'libGL.so.1'; }; then
   packages+=(libegl1 libegl-mesa0 libgl1-mesa-dri libgl1)
 fi
-if [ "$want_browser" = 1 ] && ! command -v chromium >/dev/null 2>&1; then
-  packages+=(chromium)
+# Debian calls them chromium and chromium-driver; Ubuntu chromium-browser and
+# chromium-chromedriver (since 19.10 these install the snap, which needs snapd running)
+browser=chromium browser_driver=chromium-driver
+if grep -qsE '^ID(_LIKE)?=.*ubuntu' /etc/os-release; then
+  browser=chromium-browser browser_driver=chromium-chromedriver
+fi
+if [ "$want_browser" = 1 ] && ! command -v chromium >/dev/null 2>&1 && ! command -v chromium-browser >/dev/null 2>&1; then
+  packages+=("$browser")
 fi
 if [ "$want_browser" = 1 ] && ! command -v chromedriver >/dev/null 2>&1; then
-  packages+=(chromium-driver)
+  packages+=("$browser_driver")
 fi
 if [ ${#packages[@]} -eq 0 ]; then
   exit 0
