@@ -24,18 +24,20 @@ def run_sync(coro: Coroutine[Any, Any, T]) -> T:
     loop in a helper thread while the caller waits. An interrupt of the wait (Jupyter's
     "interrupt kernel" raises KeyboardInterrupt in the caller's thread) cancels the coroutine and
     waits for its cleanup, as ``asyncio.run`` does, so no work goes on behind the caller's back;
-    a second interrupt stops waiting for the cleanup.
+    a second interrupt stops waiting for the cleanup, never the cancellation itself.
     """
     try:
         asyncio.get_running_loop()
     except RuntimeError:
         return asyncio.run(coro)
     box: dict[str, Any] = {}
-    started, finished = threading.Event(), threading.Event()
+    finished, cancelled = threading.Event(), threading.Event()
 
     async def tracked() -> T:
-        box["loop"], box["task"] = asyncio.get_running_loop(), asyncio.current_task()
-        started.set()
+        box["running"] = (asyncio.get_running_loop(), asyncio.current_task())
+        if cancelled.is_set():  # interrupted before the caller could see this loop
+            coro.close()
+            raise asyncio.CancelledError
         return await coro
 
     def main() -> None:
@@ -44,8 +46,16 @@ def run_sync(coro: Coroutine[Any, Any, T]) -> T:
         except BaseException as exc:  # handed to the caller's thread below
             box["error"] = exc
         finally:
-            started.set()  # also when the loop failed to start
             finished.set()
+
+    def cancel() -> None:
+        # the flag first: either the helper sees it when it starts, or its loop is in the box now
+        cancelled.set()
+        running = box.get("running")
+        if running is not None:
+            loop, task = running
+            with contextlib.suppress(RuntimeError):  # the loop closed meanwhile: nothing to cancel
+                loop.call_soon_threadsafe(task.cancel)
 
     # Events, not Thread.join: Python 3.11's join, interrupted, marks a running thread stopped
     # (bpo-45274's fix), so a second join would not wait for the cleanup
@@ -53,13 +63,11 @@ def run_sync(coro: Coroutine[Any, Any, T]) -> T:
     try:
         thread.start()
         finished.wait()
-    except BaseException as exc:
-        if not (isinstance(exc, RuntimeError) and not thread.is_alive()):  # else it never started
-            started.wait()
-            loop = box.get("loop")
-            if loop is not None:
-                with contextlib.suppress(RuntimeError):  # the loop closed meanwhile: nothing to cancel
-                    loop.call_soon_threadsafe(box["task"].cancel)
+    except BaseException:
+        cancel()
+        if thread.ident is None:  # it never started (cannot start a thread, or interrupted first)
+            coro.close()
+        else:
             finished.wait()
         raise
     if "error" in box:

@@ -175,6 +175,44 @@ def test_an_interrupt_cancels_the_coroutine_on_the_helper_thread() -> None:
     assert not any(t.name == "pw-ray-solve" for t in threading.enumerate())
 
 
+def test_a_second_interrupt_before_the_helper_loop_runs_still_cancels(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Both interrupts land while the helper thread has not reached its loop: the caller stops
+    waiting at the second, and the coroutine still never runs behind its back."""
+    gate, ran = threading.Event(), threading.Event()
+    real_run = asyncio.run
+
+    def slow_start(main: Coroutine[Any, Any, Any], **kw: Any) -> Any:
+        gate.wait(60)  # the helper's loop starts only once both interrupts are in
+        return real_run(main, **kw)
+
+    async def work() -> None:
+        ran.set()
+        await asyncio.sleep(120)
+
+    def interrupt_twice() -> None:
+        main = threading.main_thread().ident or 0
+        for _ in range(2):
+            time.sleep(0.3)
+            signal.pthread_kill(main, signal.SIGINT)
+        time.sleep(0.3)
+        gate.set()
+
+    async def cell() -> None:
+        sender = threading.Thread(target=interrupt_twice, daemon=True)
+        sender.start()
+        monkeypatch.setattr(asyncio, "run", slow_start)
+        with pytest.raises(KeyboardInterrupt):
+            run_sync(work())
+        sender.join()
+
+    _in_a_notebook_loop(cell)
+    deadline = time.monotonic() + 30
+    while any(t.name == "pw-ray-solve" for t in threading.enumerate()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(t.name == "pw-ray-solve" for t in threading.enumerate())
+    assert not ran.is_set()
+
+
 def test_interrupting_solve_in_a_notebook_stops_the_search() -> None:
     from pw_ray.client import SolveProgress
 
