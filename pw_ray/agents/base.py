@@ -12,10 +12,10 @@ text only inside a prompt (:mod:`pw_ray.agents.vlm`) and in traces.
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 from pw_ray.errors import ActionError
 from pw_ray.tasks.records import TaskRecord
@@ -145,6 +145,9 @@ class Agents:
     """The channels the roles read (and in what form): the world renders and ships only these."""
 
 
+T = TypeVar("T")
+
+
 @dataclass
 class Queued:
     """Seconds agent calls spent queued for a resource shared with other questions (the offline
@@ -157,15 +160,19 @@ _queued: ContextVar[Queued | None] = ContextVar("pw_ray_agents_queued", default=
 
 
 @contextmanager
-def counting_queued() -> Iterator[Queued]:
-    """Add up, for the agent calls made inside (in this task and the tasks it starts), what
-    :func:`note_queued` reports; a concurrent question in its own task keeps its own count."""
-    queued = Queued()
-    token = _queued.set(queued)
+def scoped(var: ContextVar[T | None], value: T) -> Iterator[T]:
+    """``var`` holds ``value`` inside the block (in this task and the tasks it starts), so that
+    a concurrent question, in its own task, keeps its own account."""
+    token = var.set(value)
     try:
-        yield queued
+        yield value
     finally:
-        _queued.reset(token)
+        var.reset(token)
+
+
+def counting_queued() -> AbstractContextManager[Queued]:
+    """Add up what :func:`note_queued` reports for the agent calls made inside."""
+    return scoped(_queued, Queued())
 
 
 def note_queued(seconds: float) -> None:

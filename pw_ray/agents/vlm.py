@@ -13,15 +13,15 @@ only in a prompt (their names), and the Active policy's reply is read back with
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import contextvars
 import json
 import math
-from collections.abc import Awaitable, Callable, Iterator, Sequence
+from collections.abc import Awaitable, Callable, Sequence
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from typing import Any
 
-from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View
+from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View, scoped
 from pw_ray.config import ProviderConfig
 from pw_ray.errors import ActionParseError, VLMResponseError
 from pw_ray.vlm.messages import Image, Prompt, Reply, extract_json
@@ -127,15 +127,9 @@ class VLMBackend:
             return Image(label, encode_jpeg(obs.rgb, self.config.jpeg_quality), media_type)
         return Image(label, encode_png(obs.rgb), media_type)
 
-    @contextlib.contextmanager
-    def account(self) -> Iterator[Ledger]:
+    def account(self) -> AbstractContextManager[Ledger]:
         """A fresh ledger charged with every call made in this context until the block ends."""
-        ledger = Ledger()
-        token = _SOLVE_LEDGER.set(ledger)
-        try:
-            yield ledger
-        finally:
-            _SOLVE_LEDGER.reset(token)
+        return scoped(_SOLVE_LEDGER, Ledger())
 
     def _ledger(self, qid: str) -> Ledger:
         solve = _SOLVE_LEDGER.get()
