@@ -146,6 +146,34 @@ def test_active_policy_tries_the_slope_for_a_sliding_question() -> None:
     assert score(task, parse_answer(task, reply.answer))
 
 
+def test_verifier_ranks_an_untried_option_on_the_slope_first_for_a_sliding_question() -> None:
+    """Views of the ramp tell nothing about friction: holding an option, putting it on the slope
+    is the step whose outcome answers, whatever a camera move would newly observe."""
+    task = next(t for t in MINI if t.small_task == "Inclined Plane")
+    q = Question.from_task(task.without_answer())
+    with Simulator.for_task(task, DEFAULT) as sim:
+        root = sim.reset()
+        pick = OfflineActivePolicy().act_sync(q, [View((), root.observation)], sim.actions(root.state)).action
+        assert pick is not None and pick.kind is Kind.PICK_UP
+        held = sim.step(root.state, pick)
+        history = [View((), root.observation), View((pick,), held.observation)]
+        candidates = []
+        for i, action in enumerate(sim.actions(held.state)):
+            child = sim.step(held.state, action)
+            candidates.append(Candidate(str(i), View((pick, action), child.observation, child.frames), tuple(history)))
+        by_id = {c.id: c for c in candidates}
+        order = OfflineVerifier().rank_sync(q, history, candidates)
+        assert by_id[order[0]].view.last_action == Action(Kind.PUT_ON_SLOPE, obj=pick.obj)
+        # once tried on this route, the same placement is no longer new
+        placed = by_id[order[0]]
+        again = Candidate(
+            "again", View((pick, placed.view.last_action), placed.view.observation), (*history, placed.view)
+        )
+        camera = next(c for c in candidates if c.view.last_action.kind is Kind.TURN_LEFT)
+        moved = Candidate("moved", camera.view, (*history, placed.view))
+        assert OfflineVerifier().rank_sync(q, [*history, placed.view], [again, moved])[0] == "moved"
+
+
 def test_verifier_judges_each_candidate_against_its_own_route() -> None:
     """A view its own route has already seen gains nothing, however new it is to the top route."""
     task = next(t for t in MINI if t.small_task == "Partial Occlusion")

@@ -7,6 +7,12 @@ answers, only the voxels left occupied: more of the objects, not of the empty sp
 them) plus, when it was seen from the parent's own pose, the voxels where the world itself
 changed into something the map does not hold (a physical action took an object away or put it
 somewhere new). Ties keep the candidates' order.
+
+For a question only an interaction answers (what slides), the views of the region tell nothing
+about the answer (friction does not show in geometry) until an option has been tried: a
+candidate that puts an option on the slope that its route has not yet tried shows the one
+outcome that answers (with two options, either outcome does), so such candidates rank first,
+by their gain among themselves. The Active policy tries the slope by the same rule.
 """
 
 from __future__ import annotations
@@ -20,8 +26,9 @@ from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.kinds import classify, needs_interaction
 from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
-from pw_ray.agents.offline.scene import region
+from pw_ray.agents.offline.scene import by_option, region
 from pw_ray.agents.perception import merge, perceive
+from pw_ray.world.actions import Kind
 from pw_ray.world.observation import Observation
 
 
@@ -35,6 +42,16 @@ def route_map(question: Question, route: Sequence[View], cal: Calibration = CALI
     for view in route:
         occupancy.integrate(scan(view.observation, occupancy.grid, cal))
     return occupancy
+
+
+def _new_trial(question: Question, route: Sequence[View], view: View) -> bool:
+    """Whether ``view`` is the outcome of putting an object the options name on the slope,
+    which ``route`` has not tried yet."""
+    put = view.last_action
+    if put is None or put.kind is not Kind.PUT_ON_SLOPE or any(v.last_action == put for v in route):
+        return False
+    seen = merge(perceive(v.observation) for v in [*route, view])
+    return any(p.name == put.obj for option in question.option_texts for p in by_option(seen, option))
 
 
 def _changed(route: Sequence[View], after: Observation, occupancy: OccupancyMap, cal: Calibration) -> int:
@@ -88,5 +105,6 @@ class OfflineVerifier:
                 gain = occupancy.gain(now, surfaces=interaction) + _changed(
                     route, cand.view.observation, occupancy, self.calibration
                 )
-            scored.append((-gain, index, cand.id))
-        return [cid for _, _, cid in sorted(scored)]
+            trial = interaction and _new_trial(question, route, cand.view)
+            scored.append((not trial, -gain, index, cand.id))
+        return [cid for *_, cid in sorted(scored)]
