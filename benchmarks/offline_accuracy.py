@@ -4,10 +4,14 @@ Methods: Passive Single-View, Active Exploration, ParallelWorld with the alterna
 with fixed K = 2, 3, 4, all on the same questions. Prints accuracy per method and subcategory
 with n; the paired wins and losses of ParallelWorld (schedule) against Active and each fixed K
 with an exact two-sided sign-test (McNemar) p-value; mean renders, agent calls and seconds per
-question; and the goals of issue 10 as PASS / FAIL lines. --json writes every row.
+question; and the goals of issue 10 as PASS / FAIL lines. --json writes every row;
+--from-json reports over rows written before (several files are merged, one row per variant and
+question: e.g. a whole-suite run and a later run of new subcategories, whose seconds were then
+measured in separate runs).
 
     python benchmarks/offline_accuracy.py [--suite builtin] [--subcategories cabinet ...] [--limit N]
         [--variants Active "PW schedule" ...] [--json results.json]
+    python benchmarks/offline_accuracy.py --from-json run1.json run2.json [--variants ...]
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ import math
 import statistics
 import time
 from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import pw_ray
@@ -45,14 +51,80 @@ def sign_test(wins: int, losses: int) -> float:
     return min(1.0, 2 * tail)
 
 
-def correct(r: SolveResult) -> bool:
+@dataclass(frozen=True)
+class Row:
+    """What the report reads of one method's answer to one question."""
+
+    task: str
+    subcategory: str
+    correct: bool
     """A failed row (``status: failed``) or an unscored one counts as wrong."""
-    return getattr(r, "status", "ok") == "ok" and bool(r.correct)
+    renders: int
+    agent_calls: int
+    seconds: float
+    steps: int
+
+    @classmethod
+    def of(cls, task: Any, r: SolveResult) -> Row:
+        s = r.stats
+        return cls(
+            task.id,
+            task.small_task,
+            getattr(r, "status", "ok") == "ok" and bool(r.correct),
+            s.renders,
+            s.verifier_calls + s.answer_calls + s.policy_calls,
+            s.wall_s,
+            s.steps,
+        )
+
+    @classmethod
+    def from_json(cls, row: dict[str, Any]) -> Row:
+        """A row as ``--json`` wrote it."""
+        s = row["stats"]
+        return cls(
+            row["task"],
+            row["subcategory"],
+            row.get("status", "ok") == "ok" and bool(row["correct"]),
+            s["renders"],
+            s["verifier_calls"] + s["answer_calls"] + s["policy_calls"],
+            s["wall_s"],
+            s["steps"],
+        )
 
 
-def agent_calls(r: SolveResult) -> int:
-    s = r.stats
-    return s.verifier_calls + s.answer_calls + s.policy_calls
+def load_rows(paths: list[str], variants: list[str] | None) -> tuple[list[tuple[str, str]], dict[str, list[Row]]]:
+    """Rows written by ``--json`` runs, merged: the questions (id, subcategory) in the order they
+    first appear, and each variant's rows in that order. Every variant must have answered every
+    question exactly once (a :class:`SystemExit` names what is missing or doubled, and where)."""
+    by_variant: dict[str, dict[str, tuple[Row, str]]] = defaultdict(dict)
+    questions: dict[str, str] = {}
+    for path in paths:
+        try:
+            rows = json.loads(Path(path).read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as e:
+            raise SystemExit(f"--from-json {path}: {e}") from None
+        for i, raw in enumerate(rows):
+            try:
+                variant, row = raw["variant"], Row.from_json(raw)
+            except (KeyError, TypeError) as e:
+                raise SystemExit(f"--from-json {path}: row {i} is not a row this benchmark wrote ({e!r})") from None
+            if variants is not None and variant not in variants:
+                continue
+            if row.task in by_variant[variant]:
+                raise SystemExit(
+                    f"--from-json: {variant} answered {row.task} in both {by_variant[variant][row.task][1]} and {path}"
+                )
+            by_variant[variant][row.task] = (row, path)
+            questions.setdefault(row.task, row.subcategory)
+    if not by_variant:
+        raise SystemExit(f"--from-json: no rows of the variants {variants} in {paths}")
+    for variant, answered in by_variant.items():
+        missing = [q for q in questions if q not in answered]
+        if missing:
+            raise SystemExit(f"--from-json: {variant} has no row for {len(missing)} questions, e.g. {missing[:3]}")
+    order = [n for n in VARIANTS if n in by_variant]
+    results = {n: [by_variant[n][q][0] for q in questions] for n in order}
+    return list(questions.items()), results
 
 
 def _subcategory_selected(task: Any, names: list[str]) -> bool:
@@ -73,7 +145,14 @@ def main() -> None:
     parser.add_argument("--variants", nargs="*", default=list(VARIANTS), choices=list(VARIANTS))
     parser.add_argument("--concurrency", type=int, default=4)
     parser.add_argument("--json", help="also write every row as JSON here")
+    parser.add_argument("--from-json", nargs="+", metavar="FILE", help="report over rows --json wrote, run nothing")
     args = parser.parse_args()
+    if args.from_json:
+        given = None if args.variants == list(VARIANTS) else args.variants
+        questions, merged = load_rows(args.from_json, given)
+        print(f"rows of {len(args.from_json)} file(s): {', '.join(args.from_json)}")
+        report(questions, merged)
+        return
     tasks = list(pw_ray.load_tasks(args.suite))
     if args.subcategories is not None:
         tasks = [t for t in tasks if _subcategory_selected(t, args.subcategories)]
@@ -87,7 +166,6 @@ def main() -> None:
                 per[t.small_task] += 1
                 kept.append(t)
         tasks = kept
-    subs = sorted({t.small_task for t in tasks})
     results: dict[str, list[SolveResult]] = {}
     with pw_ray.ParallelWorld(RunConfig(concurrency=args.concurrency)) as pw:
         for name in args.variants:
@@ -98,10 +176,13 @@ def main() -> None:
                 )
             started = time.perf_counter()
             results[name] = pw.solve_many(tasks, method=method)
-            acc = sum(map(correct, results[name])) / len(tasks)
+            acc = sum(Row.of(t, r).correct for t, r in zip(tasks, results[name], strict=True)) / len(tasks)
             print(f"{name}: {acc:.1%} of {len(tasks)} ({time.perf_counter() - started:.0f} s)", flush=True)
     names = list(results)
-    report(tasks, subs, names, results)
+    report(
+        [(t.id, t.small_task) for t in tasks],
+        {n: [Row.of(t, r) for t, r in zip(tasks, results[n], strict=True)] for n in names},
+    )
     if args.json:
         rows = [
             {"variant": n, "task": t.id, "subcategory": t.small_task, **r.to_dict()}
@@ -112,13 +193,17 @@ def main() -> None:
             json.dump(rows, f, indent=1, default=str)
 
 
-def report(tasks: list[Any], subs: list[str], names: list[str], results: dict[str, list[SolveResult]]) -> None:
+def report(tasks: list[tuple[str, str]], results: dict[str, list[Row]]) -> None:
+    """Print the tables, the paired tests and the goals; ``tasks`` are (id, subcategory), and
+    every variant's rows are in their order."""
+    names = list(results)
+    subs = sorted({sub for _, sub in tasks})
     by_sub: dict[str, list[int]] = defaultdict(list)
-    for i, t in enumerate(tasks):
-        by_sub[t.small_task].append(i)
+    for i, (_, sub) in enumerate(tasks):
+        by_sub[sub].append(i)
 
     def acc(name: str, idx: list[int]) -> float:
-        return sum(correct(results[name][i]) for i in idx) / len(idx)
+        return sum(results[name][i].correct for i in idx) / len(idx)
 
     print()
     header = f"{'subcategory':28s} {'n':>3s}" + "".join(f" | {n:>11s}" for n in names)
@@ -133,10 +218,10 @@ def report(tasks: list[Any], subs: list[str], names: list[str], results: dict[st
     print()
     print(f"{'per question (mean)':28s}    " + "".join(f" | {n:>11s}" for n in names))
     for label, value in (
-        ("renders", lambda r: r.stats.renders),
-        ("agent calls", agent_calls),
-        ("seconds", lambda r: r.stats.wall_s),
-        ("steps", lambda r: r.stats.steps),
+        ("renders", lambda r: r.renders),
+        ("agent calls", lambda r: r.agent_calls),
+        ("seconds", lambda r: r.seconds),
+        ("steps", lambda r: r.steps),
     ):
         print(f"{label:28s}    " + "".join(f" | {statistics.mean(value(r) for r in results[n]):11.2f}" for n in names))
 
@@ -148,16 +233,16 @@ def report(tasks: list[Any], subs: list[str], names: list[str], results: dict[st
             if other == "PW schedule":
                 continue
             pairs = list(zip(results["PW schedule"], results[other], strict=True))
-            wins = sum(correct(a) and not correct(b) for a, b in pairs)
-            losses = sum(correct(b) and not correct(a) for a, b in pairs)
+            wins = sum(a.correct and not b.correct for a, b in pairs)
+            losses = sum(b.correct and not a.correct for a, b in pairs)
             ties = len(pairs) - wins - losses
             p = sign_test(wins, losses)
             print(f"  {other:30s} {wins:5d} {losses:7d} {ties:5d}  {p:.4f}")
             if other == "Active":
                 for sub in subs:
                     sub_pairs = [pairs[i] for i in by_sub[sub]]
-                    w = sum(correct(a) and not correct(b) for a, b in sub_pairs)
-                    lo = sum(correct(b) and not correct(a) for a, b in sub_pairs)
+                    w = sum(a.correct and not b.correct for a, b in sub_pairs)
+                    lo = sum(b.correct and not a.correct for a, b in sub_pairs)
                     print(f"    {sub:28s} {w:5d} {lo:7d} {len(sub_pairs) - w - lo:5d}  {sign_test(w, lo):.4f}")
                 goals.append(
                     (f"PW schedule above Active overall with p < 0.05 (p = {p:.4f})", wins > losses and p < 0.05)
@@ -177,7 +262,7 @@ def report(tasks: list[Any], subs: list[str], names: list[str], results: dict[st
     if "PW schedule" in results and fixed:
 
         def per_second(name: str) -> float:
-            return acc(name, everything) / max(statistics.mean(r.stats.wall_s for r in results[name]), 1e-9)
+            return acc(name, everything) / max(statistics.mean(r.seconds for r in results[name]), 1e-9)
 
         best = max(fixed, key=per_second)
         goals.append(
