@@ -1038,6 +1038,174 @@ def _wall_attribute(rng: np.random.Generator, index: int) -> dict[str, object]:
     }
 
 
+def _cabinet_spot(rng: np.random.Generator) -> tuple[float, float]:
+    """Where a lone cabinet stands: behind the plain-view slots, near the table's centre line."""
+    return float(rng.uniform(0.12, 0.2)), float(rng.uniform(-0.04, 0.04))
+
+
+def _into_cabinet(cab: tuple[float, float], open_side: int) -> tuple[str, ...]:
+    """Out to the cabinet's open side (0.75 m), forward level with it, and turn to face it."""
+    # sideways first: going forward first would pass just above the cabinet
+    return _sideways_first(_route((cab[0], cab[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side))
+
+
+#: Where two objects stand inside a lone cabinet: side by side along x (across the line of sight
+#: from the open side), their centres 4.5 cm either side of the cabinet's, so a 5 cm cube clears
+#: the 18.4 cm interior by 2 cm at each end.
+CABINET_PAIR_DX = 0.045
+
+
+def _counting_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """Cubes of one colour, one or two of them inside a cabinet open on one side only, the rest in
+    plain view among cubes of other colours; the cabinet always holds two cubes, so how full it
+    looks says nothing about the count."""
+    colour = str(rng.choice(list(COLOURS)))
+    others = [c for c in COLOURS if c != colour]
+    open_side = 1 if index % 2 == 0 else -1  # each side equally often: no side is a safe guess
+    total = 2 + (index // 2) % 4  # each count from 2 to 5 on both sides: no count is a safe guess
+    inside = min(int(rng.integers(1, 3)), total - 1)
+    cab = _cabinet_spot(rng)
+    dy = float(rng.uniform(-0.03, 0.03))
+    cells = [(cab[0] - CABINET_PAIR_DX, cab[1] + dy), (cab[0] + CABINET_PAIR_DX, cab[1] + dy)]
+    cells = [cells[int(i)] for i in rng.permutation(2)]
+    front = _front_slots(rng, total - inside + int(rng.integers(1, 3)))
+    things = [(colour, cells[k]) for k in range(inside)] + [(colour, spot) for spot in front[: total - inside]]
+    things += [(str(rng.choice(others)), spot) for spot in cells[inside:] + front[total - inside :]]
+    cab_colour = str(rng.choice(others))
+    parts = [table(), _cabinet("cabinet", *cab, open_side, COLOURS[cab_colour])]
+    objects: list[dict[str, object]] = [
+        {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
+        TABLE_OBJECT,
+    ]
+    counted, hidden = [], []
+    for slot, i in enumerate(rng.permutation(len(things))):
+        c, (x, y) = things[int(i)]
+        name = f"obj_{slot}"
+        parts.append(_body(name, "cube", 0.025, COLOURS[c], x, y))
+        objects.append({"name": name, "category": "cube", "display_name": f"{c} cube", "graspable": True})
+        if int(i) < total:
+            counted.append(name)
+            if int(i) < inside:
+                hidden.append(name)
+    return {
+        "question": f"How many {colour} cubes are there on the table, inside the {cab_colour} cabinet and out?",
+        "answer": str(total),
+        "answer_type": "count",
+        "options": [str(n) for n in range(1, 7)],
+        "mujoco": {
+            "mjcf": mjcf_document(f"counting_cabinet_{index}", "", "".join(parts)),
+            "objects": objects,
+            "actions": ["camera"],
+            "targets": counted,
+        },
+        "witness": Witness(
+            deciding=tuple(counted),
+            hidden=tuple(hidden),
+            route=_into_cabinet(cab, open_side),
+            in_view=(*(n for n in counted if n not in hidden), "cabinet"),
+        ),
+    }
+
+
+def _distance_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """Which of two objects is nearer a reference standing inside a cabinet open on one side
+    only. The two stand in plain view in front of the cabinet, mirror images about its centre
+    line, so the cabinet's place says nothing: where inside it the reference stands decides."""
+    shape_a, shape_b = (str(s) for s in rng.choice(SHAPES, size=2, replace=False))
+    ca, cb, cr, cab_colour = (str(c) for c in rng.choice(list(COLOURS), size=4, replace=False))
+    open_side = 1 if index % 2 == 0 else -1
+    first_nearer = (index // 2) % 2 == 0  # each option is the answer equally often, on both sides
+    cab = _cabinet_spot(rng)
+    # 3.5-5.5 cm off the cabinet's centre line, a 2.5 cm cylinder clears the inner wall by 1 cm
+    towards = int(rng.choice([-1, 1]))
+    ref = (cab[0] + float(rng.uniform(-0.03, 0.03)), cab[1] + towards * float(rng.uniform(0.035, 0.055)))
+    back, across = float(rng.uniform(0.28, 0.36)), float(rng.uniform(0.18, 0.26))
+    near, far = (cab[0] - back, cab[1] + towards * across), (cab[0] - back, cab[1] - towards * across)
+    pa, pb = (near, far) if first_nearer else (far, near)
+    da, db = (float(np.hypot(p[0] - ref[0], p[1] - ref[1])) for p in (pa, pb))
+    name_a, name_b = f"{ca} {shape_a}", f"{cb} {shape_b}"
+    world = (
+        table()
+        + _cabinet("cabinet", *cab, open_side, COLOURS[cab_colour])
+        + _body("reference", "cylinder", 0.025, COLOURS[cr], *ref)
+        + _body("object_a", shape_a, 0.03, COLOURS[ca], *pa)
+        + _body("object_b", shape_b, 0.03, COLOURS[cb], *pb)
+    )
+    return {
+        # the cabinet is not named: where the reference is, is for the explorer to find
+        "question": f"Which object is closer to the {cr} cylinder: the {name_a} or the {name_b}?",
+        "answer": name_a if da < db else name_b,
+        "answer_type": "choice",
+        "options": [name_a, name_b],
+        "mujoco": {
+            "mjcf": mjcf_document(f"distance_cabinet_{index}", "", world),
+            "objects": [
+                {"name": "reference", "category": "cylinder", "display_name": f"{cr} cylinder"},
+                {"name": "object_a", "category": shape_a, "display_name": name_a},
+                {"name": "object_b", "category": shape_b, "display_name": name_b},
+                {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
+                TABLE_OBJECT,
+            ],
+            "actions": ["camera"],
+            "targets": ["reference", "object_a", "object_b"],
+        },
+        "witness": Witness(
+            deciding=("reference", "object_a", "object_b"),
+            hidden=("reference",),
+            route=_into_cabinet(cab, open_side),
+            in_view=("object_a", "object_b", "cabinet"),
+        ),
+    }
+
+
+def _contact_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """Two cubes inside a cabinet open on one side only, touching or 1.5-4 cm apart, one behind
+    the other along the line of sight from the start, so only the open side shows their gap
+    across it."""
+    c_a, c_b, cab_colour = (str(c) for c in rng.choice(list(COLOURS), size=3, replace=False))
+    touching = bool((index // 2) % 2 == 0)  # both answers on both sides
+    open_side = 1 if index % 2 == 0 else -1
+    cab = _cabinet_spot(rng)
+    half = float(rng.uniform(0.022, 0.026))
+    gap = 0.0 if touching else float(rng.uniform(0.015, 0.04))
+    y = cab[1] + float(rng.uniform(-0.02, 0.02))
+    x0 = cab[0] + float(rng.uniform(-0.01, 0.01)) - half - gap / 2
+    spots = [(x0, y), (x0 + 2 * half + gap, y)]
+    if rng.integers(0, 2):
+        spots.reverse()
+    parts = [
+        table(),
+        _cabinet("cabinet", *cab, open_side, COLOURS[cab_colour]),
+        _body("object_a", "cube", half, COLOURS[c_a], *spots[0]),
+        _body("object_b", "cube", half, COLOURS[c_b], *spots[1]),
+    ]
+    a_name, b_name = f"{c_a} cube", f"{c_b} cube"
+    return {
+        # the cabinet is not named: where the pair is, is for the explorer to find
+        "question": f"Are the {a_name} and the {b_name} touching each other?",
+        "answer": "yes" if touching else "no",
+        "answer_type": "choice",
+        "options": ["yes", "no"],
+        "mujoco": {
+            "mjcf": mjcf_document(f"contact_cabinet_{index}", "", "".join(parts)),
+            "objects": [
+                {"name": "object_a", "category": "cube", "display_name": a_name, "graspable": True},
+                {"name": "object_b", "category": "cube", "display_name": b_name, "graspable": True},
+                {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
+                TABLE_OBJECT,
+            ],
+            "actions": ["camera"],
+            "targets": ["object_a", "object_b"],
+        },
+        "witness": Witness(
+            deciding=("object_a", "object_b"),
+            hidden=("object_a", "object_b"),
+            route=_into_cabinet(cab, open_side),
+            in_view=("cabinet",),
+        ),
+    }
+
+
 GENERATORS: tuple[Generator, ...] = (
     Generator("occlusion", "Perceptual Grounding", "Partial Occlusion", "occlusion", _partial_occlusion),
     Generator("counting", "Enumerative Perception", "Counting w Occlusion", "counting", _counting_with_occlusion),
@@ -1087,6 +1255,30 @@ GENERATORS: tuple[Generator, ...] = (
         "Attribute behind an L-Shaped Wall",
         "attribute",
         _wall_attribute,
+        "hard",
+    ),
+    Generator(
+        "counting_cabinet",
+        "Enumerative Perception",
+        "Counting in Side-Open Cabinets",
+        "counting",
+        _counting_in_cabinet,
+        "hard",
+    ),
+    Generator(
+        "distance_cabinet",
+        "Metric Comparison",
+        "Distance to a Cabinet's Contents",
+        "distance",
+        _distance_in_cabinet,
+        "hard",
+    ),
+    Generator(
+        "contact_cabinet",
+        "Spatial Relations",
+        "Contact inside Side-Open Cabinets",
+        "touching",
+        _contact_in_cabinet,
         "hard",
     ),
 )

@@ -34,8 +34,8 @@ def test_export_round_trip_builds_the_same_worlds(tmp_path: Path, world_config: 
 def test_cli_lists_and_exports(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["tasks", "list", "--summary"]) == 0
     out = capsys.readouterr().out
-    assert "320  tasks in 16 subcategories of 6 categories" in out
+    assert "380  tasks in 19 subcategories of 6 categories" in out
     assert main(["tasks", "export", "--source", "builtin:mini", "--out", str(tmp_path)]) == 0
-    assert len((tmp_path / "tasks.jsonl").read_text().splitlines()) == 32
+    assert len((tmp_path / "tasks.jsonl").read_text().splitlines()) == 38
     assert main(["tasks", "list", "--source", str(tmp_path / "missing.jsonl")]) == 2
     assert "no such task file" in capsys.readouterr().err

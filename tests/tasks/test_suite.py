@@ -399,6 +399,9 @@ TRUTH: dict[str, Callable[[World], object]] = {
     "cabinet": _truth_in("cabinet"),
     "cabinet_row": _truth_holder,
     "wall_attribute": _truth_colour_behind_wall,
+    "counting_cabinet": _truth_count,
+    "distance_cabinet": lambda w: w.display(str(_truth_distance(w))),
+    "contact_cabinet": _truth_contact,
 }
 """How each subcategory's answer is measured in the settled world. Inclined Plane's answer is
 dynamics: :func:`test_only_the_answer_block_slides_down_the_ramp` tries it in the simulator."""
