@@ -81,6 +81,14 @@ def _screen(name: str, x: float, y: float, half_width: float, height: float) -> 
     )
 
 
+def _answer_at(others: Sequence[str], answer: str, index: int) -> list[str]:
+    """The options: ``others`` in their order with ``answer`` at place ``index`` modulo their
+    number. The answer's place cycles with the instance, so a guess by place (a forced choice
+    without evidence takes the first option) is right as often as chance, never more."""
+    place = index % (len(others) + 1)
+    return [*others[:place], answer, *others[place:]]
+
+
 @dataclass(frozen=True)
 class Witness:
     """What an instance's construction knows about its evidence; for checks, never for agents."""
@@ -182,8 +190,7 @@ def _partial_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
         + _body("hidden_object", str(target_shape), size, COLOURS[t_col], tx, ty)
         + _body("other_object", str(decoy_shape), size, COLOURS[d_col], dx, dy)
     )
-    options = [str(target_shape), str(decoy_shape)]
-    rng.shuffle(options)
+    options = _answer_at([str(decoy_shape)], str(target_shape), index)
     return {
         "question": f"What is the object hidden behind the grey screen: a {options[0]} or a {options[1]}?",
         "answer": str(target_shape),
@@ -345,7 +352,7 @@ def _rigid_containment(rng: np.random.Generator, index: int) -> dict[str, object
         parts.append(open_box(name, (-0.2, y, TABLE_TOP), (half, half, 0.035), COLOURS[bc]))
         objects.append({"name": name, "category": "box", "display_name": f"{bc} box", "container": True})
         names[role] = f"{bc} box"
-    options = [f"{bc} box" for bc in box_colours]
+    options = _answer_at([names[r] for r in roles if r != "best"], names["best"], index)
     return {
         "question": f"Which box does the {colour} {shape} fit inside best: the {options[0]}, the {options[1]} or the {options[2]}?",
         "answer": names["best"],
@@ -384,17 +391,18 @@ def _inclined_plane(rng: np.random.Generator, index: int) -> dict[str, object]:
         + _box("block_1", half, COLOURS[c1], x1, y1, frictions[0])
         + _box("block_2", half, COLOURS[c2], x2, y2, frictions[1])
     )
-    options = [f"{c1} block", f"{c2} block"]
+    blocks = [f"{c1} block", f"{c2} block"]
+    options = _answer_at([blocks[1 - slippery]], blocks[slippery], index)
     return {
         "question": f"Placed on the ramp, which block slides down it: the {options[0]} or the {options[1]}?",
-        "answer": options[slippery],
+        "answer": blocks[slippery],
         "answer_type": "choice",
         "options": options,
         "mujoco": {
             "mjcf": mjcf_document(f"slope_{index}", "", world),
             "objects": [
-                {"name": "block_1", "category": "block", "display_name": options[0], "graspable": True},
-                {"name": "block_2", "category": "block", "display_name": options[1], "graspable": True},
+                {"name": "block_1", "category": "block", "display_name": blocks[0], "graspable": True},
+                {"name": "block_2", "category": "block", "display_name": blocks[1], "graspable": True},
                 {"name": "ramp", "category": "ramp", "slope": True},
                 TABLE_OBJECT,
             ],
@@ -465,6 +473,8 @@ def _spatial_distance(rng: np.random.Generator, index: int) -> dict[str, object]
         if 0.15 < abs(da - db) / max(da, db) < 0.4:
             break
     name_a, name_b = f"{ca} {shape_a}", f"{cb} {shape_b}"
+    nearer, farther = (name_a, name_b) if da < db else (name_b, name_a)
+    options = _answer_at([farther], nearer, index)
     world = (
         table()
         + SCREEN
@@ -473,10 +483,10 @@ def _spatial_distance(rng: np.random.Generator, index: int) -> dict[str, object]
         + _body("object_b", shape_b, 0.03, COLOURS[cb], float(pb[0]), float(pb[1]))
     )
     return {
-        "question": f"Which object is closer to the {cr} cylinder: the {name_a} or the {name_b}?",
-        "answer": name_a if da < db else name_b,
+        "question": f"Which object is closer to the {cr} cylinder: the {options[0]} or the {options[1]}?",
+        "answer": nearer,
         "answer_type": "choice",
-        "options": [name_a, name_b],
+        "options": options,
         "mujoco": {
             "mjcf": mjcf_document(f"distance_{index}", "", world),
             "objects": [
@@ -519,11 +529,13 @@ def _dimensional_size(rng: np.random.Generator, index: int) -> dict[str, object]
             f'<geom type="cylinder" size=".02 {heights[i]:.4f}" rgba="{COLOURS[(ca, cb)[i]]}" mass=".1"/></body>'
         )
         objects.append({"name": f"column_{i}", "category": "column", "display_name": names[i], "graspable": True})
+    taller = int(np.argmax(heights))
+    options = _answer_at([names[1 - taller]], names[taller], index)
     return {
-        "question": f"Which is taller: the {names[0]} or the {names[1]}?",
-        "answer": names[int(np.argmax(heights))],
+        "question": f"Which is taller: the {options[0]} or the {options[1]}?",
+        "answer": names[taller],
         "answer_type": "choice",
-        "options": names,
+        "options": options,
         "mujoco": {
             "mjcf": mjcf_document(f"size_{index}", "", "".join(parts)),
             "objects": objects,
@@ -617,8 +629,7 @@ def _container_occlusion(rng: np.random.Generator, index: int) -> dict[str, obje
         objects.append(
             {"name": f"obj_{slot}", "category": shape, "display_name": f"{colour} {shape}", "graspable": True}
         )
-    options = [target, other]
-    rng.shuffle(options)
+    options = _answer_at([other], target, index)
     return {
         "question": f"What is inside the {box_colour} box: a {options[0]} or a {options[1]}?",
         "answer": target,
@@ -754,8 +765,7 @@ def _attribute_recognition(rng: np.random.Generator, index: int) -> dict[str, ob
         names[int(i)] = f"obj_{slot}"
         parts.append(_body(f"obj_{slot}", s, size, COLOURS[c], x, y))
         objects.append({"name": f"obj_{slot}", "category": s, "display_name": f"{c} {s}", "graspable": True})
-    options = [answer, wrong]
-    rng.shuffle(options)
+    options = _answer_at([wrong], answer, index)
     return {
         "question": f"What colour is the {shape} hidden behind one of the screens: {options[0]} or {options[1]}?",
         "answer": answer,
@@ -802,11 +812,12 @@ def _container_contents(rng: np.random.Generator, index: int) -> dict[str, objec
         objects.append({"name": f"obj_{slot}", "category": s, "display_name": f"{c} {s}", "graspable": True})
     document = mjcf_document(f"container_contents_{index}", "", "".join(parts))
     return _which_holder(
-        "box", box_colours, holder, f"{colour} {shape}", document, objects, names, _look_down_into(boxes[holder])
+        index, "box", box_colours, holder, f"{colour} {shape}", document, objects, names, _look_down_into(boxes[holder])
     )
 
 
 def _which_holder(
+    index: int,
     kind: str,
     colours: Sequence[str],
     holder: int,
@@ -818,10 +829,11 @@ def _which_holder(
 ) -> dict[str, object]:
     """The record of "which of three ``kind``s (``kind_0..2``, by colour) holds ``item``":
     ``names[:3]`` are the three hidden candidates, ``names[3]`` the decoy in view."""
-    options = [f"{c} {kind}" for c in colours]
+    labels = [f"{c} {kind}" for c in colours]
+    options = _answer_at([o for k, o in enumerate(labels) if k != holder], labels[holder], index)
     return {
         "question": f"Which {kind} holds the {item}: the {options[0]}, the {options[1]} or the {options[2]}?",
-        "answer": options[holder],
+        "answer": labels[holder],
         "answer_type": "choice",
         "options": options,
         "mujoco": {
@@ -899,8 +911,7 @@ def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
         objects.append(
             {"name": f"obj_{slot}", "category": shape, "display_name": f"{colour} {shape}", "graspable": True}
         )
-    options = [target, *others]
-    rng.shuffle(options)
+    options = _answer_at(others, target, index)
     route = _route((cab[0], cab[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
     return {
         "question": f"What is inside the {cab_colour} cabinet: a {options[0]}, a {options[1]} or a {options[2]}?",
@@ -963,7 +974,7 @@ def _cabinet_contents(rng: np.random.Generator, index: int) -> dict[str, object]
     document = mjcf_document(f"cabinet_contents_{index}", "", "".join(parts))
     # sideways first: going forward first would pass just above the cabinets
     return _which_holder(
-        "cabinet", cab_colours, holder, f"{colour} {shape}", document, objects, names, _sideways_first(route)
+        index, "cabinet", cab_colours, holder, f"{colour} {shape}", document, objects, names, _sideways_first(route)
     )
 
 
@@ -1012,8 +1023,7 @@ def _wall_attribute(rng: np.random.Generator, index: int) -> dict[str, object]:
         names[int(i)] = f"obj_{slot}"
         parts.append(_body(f"obj_{slot}", shape, size, COLOURS[c], x, y))
         objects.append({"name": f"obj_{slot}", "category": shape, "display_name": f"{c} {shape}", "graspable": True})
-    options = [answer, *wrong]
-    rng.shuffle(options)
+    options = _answer_at(wrong, answer, index)
     # past the open end, level with the wall's line, facing the object
     route = _route((hidden_at[0], hidden_at[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
     return {

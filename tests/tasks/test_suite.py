@@ -109,6 +109,23 @@ def test_ground_truth_is_a_valid_option() -> None:
         assert set(t.targets) <= {o["name"] for o in t.metadata["mujoco"]["objects"]}
 
 
+def test_no_place_among_the_options_is_a_safe_guess() -> None:
+    """Over a subcategory, the answer is at each place of its options equally often (to one), and
+    the question lists them in that order: a guess by place is right as often as chance."""
+    by_sub: dict[str, list[TaskRecord]] = {}
+    for t in FULL:
+        by_sub.setdefault(t.small_task, []).append(t)
+    for sub, tasks in by_sub.items():
+        if tasks[0].answer_type != "choice":
+            continue
+        places = Counter(t.options.index(t.answer) for t in tasks)
+        n = len(tasks[0].options)
+        assert set(places) == set(range(n)) and max(places.values()) - min(places.values()) <= 1, (sub, places)
+        for t in tasks:  # where the question lists them (a yes/no question does not)
+            at = [t.question.find(o) for o in t.options]
+            assert min(at) < 0 or at == sorted(at), (t.id, t.question, t.options)
+
+
 def test_witness_is_never_part_of_the_record() -> None:
     for t in MINI:
         w = witness(t)
