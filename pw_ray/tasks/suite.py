@@ -62,6 +62,32 @@ def _body(
     return f'<body name="{name}" pos="{x:.4f} {y:.4f} {base + half_height + 0.001:.4f}">{joint}{geom}</body>'
 
 
+#: An object to place: its shape, its colour, where on the table (x, y), and optionally the
+#: height of the surface it stands on (the table top unless given).
+Thing = tuple[str, str, tuple[float, float]] | tuple[str, str, tuple[float, float], float]
+
+
+def _place(
+    rng: np.random.Generator, things: Sequence[Thing], size: float, parts: list[str], objects: list[dict[str, object]]
+) -> list[str]:
+    """Add each of ``things`` to the scene and the registry as ``obj_<slot>``, the slots drawn in
+    a shuffled order so that names tell nothing; returns each thing's name, in their order."""
+    names = [""] * len(things)
+    for slot, i in enumerate(rng.permutation(len(things))):
+        shape, colour, (x, y), *base = things[int(i)]
+        names[int(i)] = f"obj_{slot}"
+        parts.append(_body(f"obj_{slot}", shape, size, COLOURS[colour], x, y, base=base[0] if base else TABLE_TOP))
+        objects.append(
+            {"name": f"obj_{slot}", "category": shape, "display_name": f"{colour} {shape}", "graspable": True}
+        )
+    return names
+
+
+def _in_slot_order(names: Sequence[str]) -> list[str]:
+    """``obj_<slot>`` names in the order their objects were added."""
+    return sorted(names, key=lambda n: int(n.removeprefix("obj_")))
+
+
 def _box(
     name: str, half: tuple[float, float, float], rgba: str, x: float, y: float, friction: float | None = None
 ) -> str:
@@ -221,6 +247,35 @@ def _partial_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
     }
 
 
+def _count_record(
+    question: str,
+    counted: Sequence[str],
+    hidden: Sequence[str],
+    *,
+    most: int,
+    mjcf: str,
+    objects: list[dict[str, object]],
+    targets: list[str],
+    route: tuple[str, ...],
+    also_in_view: tuple[str, ...] = (),
+) -> dict[str, object]:
+    """The record of a count whose answer is ``len(counted)``, options 1 to ``most``; the start
+    view shows the counted objects not ``hidden`` (and ``also_in_view``)."""
+    return {
+        "question": question,
+        "answer": str(len(counted)),
+        "answer_type": "count",
+        "options": [str(n) for n in range(1, most + 1)],
+        "mujoco": {"mjcf": mjcf, "objects": objects, "actions": ["camera"], "targets": targets},
+        "witness": Witness(
+            deciding=tuple(counted),
+            hidden=tuple(hidden),
+            route=route,
+            in_view=(*(n for n in counted if n not in hidden), *also_in_view),
+        ),
+    }
+
+
 def _counting_with_occlusion(rng: np.random.Generator, index: int) -> dict[str, object]:
     """Cubes of one colour, some of them behind a screen, among cubes of other colours."""
     colour = str(rng.choice(list(COLOURS)))
@@ -253,23 +308,46 @@ def _counting_with_occlusion(rng: np.random.Generator, index: int) -> dict[str, 
             counted.append(name)
             if int(i) < hidden:
                 behind.append(name)
+    return _count_record(
+        f"How many {colour} cubes are on the table?",
+        counted,
+        behind,
+        most=6,
+        mjcf=mjcf_document(f"counting_{index}", "", "".join(parts)),
+        objects=objects,
+        targets=targets,
+        route=_over_screen((0.33, 0.0)),
+    )
+
+
+def _touching_record(
+    touching: bool,
+    mjcf: str,
+    a: tuple[str, str],
+    b: tuple[str, str],
+    witness: Witness,
+    setting: tuple[dict[str, object], ...] = (),
+) -> dict[str, object]:
+    """The record of "are ``a`` and ``b`` (``object_a``, ``object_b``: each a display name and a
+    category) touching each other"; ``setting`` is what else the registry holds besides the table."""
+    (a_name, a_shape), (b_name, b_shape) = a, b
     return {
-        "question": f"How many {colour} cubes are on the table?",
-        "answer": str(total),
-        "answer_type": "count",
-        "options": [str(n) for n in range(1, 7)],
+        "question": f"Are the {a_name} and the {b_name} touching each other?",
+        "answer": "yes" if touching else "no",
+        "answer_type": "choice",
+        "options": ["yes", "no"],
         "mujoco": {
-            "mjcf": mjcf_document(f"counting_{index}", "", "".join(parts)),
-            "objects": objects,
+            "mjcf": mjcf,
+            "objects": [
+                {"name": "object_a", "category": a_shape, "display_name": a_name, "graspable": True},
+                {"name": "object_b", "category": b_shape, "display_name": b_name, "graspable": True},
+                *setting,
+                TABLE_OBJECT,
+            ],
             "actions": ["camera"],
-            "targets": targets,
+            "targets": ["object_a", "object_b"],
         },
-        "witness": Witness(
-            deciding=tuple(counted),
-            hidden=tuple(behind),
-            route=_over_screen((0.33, 0.0)),
-            in_view=tuple(n for n in counted if n not in behind),
-        ),
+        "witness": witness,
     }
 
 
@@ -287,29 +365,18 @@ def _physical_contact(rng: np.random.Generator, index: int) -> dict[str, object]
         + _body("object_a", a_shape, size, COLOURS[str(a_col)], ax, ay)
         + _body("object_b", b_shape, size, COLOURS[str(b_col)], bx, ay)
     )
-    a_name, b_name = f"{a_col} {a_shape}", f"{b_col} {b_shape}"
-    return {
-        "question": f"Are the {a_name} and the {b_name} touching each other?",
-        "answer": "yes" if touching else "no",
-        "answer_type": "choice",
-        "options": ["yes", "no"],
-        "mujoco": {
-            "mjcf": mjcf_document(f"contact_{index}", "", world),
-            "objects": [
-                {"name": "object_a", "category": a_shape, "display_name": a_name, "graspable": True},
-                {"name": "object_b", "category": b_shape, "display_name": b_name, "graspable": True},
-                {"name": "table", "category": "table"},
-            ],
-            "actions": ["camera"],
-            "targets": ["object_a", "object_b"],
-        },
-        "witness": Witness(
+    return _touching_record(
+        touching,
+        mjcf_document(f"contact_{index}", "", world),
+        (f"{a_col} {a_shape}", a_shape),
+        (f"{b_col} {b_shape}", b_shape),
+        Witness(
             deciding=("object_a", "object_b"),
             route=_side_on((ax, ay), (bx, ay)),
             in_view=("object_a",),
             side_on=("object_a", "object_b"),
         ),
-    }
+    )
 
 
 #: Where a hidden object stands: behind the screen at x = 0.15, seen from the start camera.
@@ -461,6 +528,49 @@ def _stacking(rng: np.random.Generator, index: int) -> dict[str, object]:
     }
 
 
+def _nearer_record(
+    place: int,
+    mjcf: str,
+    reference: str,
+    a: tuple[str, str],
+    b: tuple[str, str],
+    a_nearer: bool,
+    setting: list[dict[str, object]],
+    route: tuple[str, ...],
+    also_in_view: tuple[str, ...] = (),
+) -> dict[str, object]:
+    """The record of "which is closer to the ``reference`` (a cylinder, hidden at the start):
+    object ``a`` or ``b``" (each a display name and a category), the nearer one at ``place``
+    among the options; ``setting`` is what else the registry holds besides the table."""
+    (name_a, shape_a), (name_b, shape_b) = a, b
+    nearer, farther = (name_a, name_b) if a_nearer else (name_b, name_a)
+    options = _answer_at([farther], nearer, place)
+    return {
+        "question": f"Which object is closer to the {reference}: the {options[0]} or the {options[1]}?",
+        "answer": nearer,
+        "answer_type": "choice",
+        "options": options,
+        "mujoco": {
+            "mjcf": mjcf,
+            "objects": [
+                {"name": "reference", "category": "cylinder", "display_name": reference},
+                {"name": "object_a", "category": shape_a, "display_name": name_a},
+                {"name": "object_b", "category": shape_b, "display_name": name_b},
+                *setting,
+                TABLE_OBJECT,
+            ],
+            "actions": ["camera"],
+            "targets": ["reference", "object_a", "object_b"],
+        },
+        "witness": Witness(
+            deciding=("reference", "object_a", "object_b"),
+            hidden=("reference",),
+            route=route,
+            in_view=("object_a", "object_b", *also_in_view),
+        ),
+    }
+
+
 def _spatial_distance(rng: np.random.Generator, index: int) -> dict[str, object]:
     """Which of two objects is nearer a reference object that stands hidden behind the screen."""
     shape_a, shape_b = (str(s) for s in rng.choice(SHAPES, size=2, replace=False))
@@ -473,8 +583,6 @@ def _spatial_distance(rng: np.random.Generator, index: int) -> dict[str, object]
         if 0.15 < abs(da - db) / max(da, db) < 0.4:
             break
     name_a, name_b = f"{ca} {shape_a}", f"{cb} {shape_b}"
-    nearer, farther = (name_a, name_b) if da < db else (name_b, name_a)
-    options = _answer_at([farther], nearer, index)
     world = (
         table()
         + SCREEN
@@ -482,30 +590,16 @@ def _spatial_distance(rng: np.random.Generator, index: int) -> dict[str, object]
         + _body("object_a", shape_a, 0.03, COLOURS[ca], *pa)
         + _body("object_b", shape_b, 0.03, COLOURS[cb], float(pb[0]), float(pb[1]))
     )
-    return {
-        "question": f"Which object is closer to the {cr} cylinder: the {options[0]} or the {options[1]}?",
-        "answer": nearer,
-        "answer_type": "choice",
-        "options": options,
-        "mujoco": {
-            "mjcf": mjcf_document(f"distance_{index}", "", world),
-            "objects": [
-                {"name": "reference", "category": "cylinder", "display_name": f"{cr} cylinder"},
-                {"name": "object_a", "category": shape_a, "display_name": name_a},
-                {"name": "object_b", "category": shape_b, "display_name": name_b},
-                SCREEN_OBJECT,
-                TABLE_OBJECT,
-            ],
-            "actions": ["camera"],
-            "targets": ["reference", "object_a", "object_b"],
-        },
-        "witness": Witness(
-            deciding=("reference", "object_a", "object_b"),
-            hidden=("reference",),
-            route=_over_screen(ref),
-            in_view=("object_a", "object_b"),
-        ),
-    }
+    return _nearer_record(
+        index,
+        mjcf_document(f"distance_{index}", "", world),
+        f"{cr} cylinder",
+        (name_a, shape_a),
+        (name_b, shape_b),
+        da < db,
+        [SCREEN_OBJECT],
+        _over_screen(ref),
+    )
 
 
 def _dimensional_size(rng: np.random.Generator, index: int) -> dict[str, object]:
@@ -667,35 +761,19 @@ def _counting_two_screens(rng: np.random.Generator, index: int) -> dict[str, obj
     things += [(shape, c, free_spots[int(picks[k])]) for k, (shape, c) in enumerate(decoys)]
     parts = [table(), SIDE_SCREENS]
     objects: list[dict[str, object]] = [*SIDE_SCREEN_OBJECTS, TABLE_OBJECT]
-    counted, behind = [], []
-    for slot, i in enumerate(rng.permutation(len(things))):
-        shape, c, (x, y) = things[int(i)]
-        name = f"obj_{slot}"
-        parts.append(_body(name, shape, 0.025, COLOURS[c], x, y))
-        objects.append({"name": name, "category": shape, "display_name": f"{c} {shape}", "graspable": True})
-        if int(i) < total:
-            counted.append(name)
-            if int(i) < left + right:
-                behind.append(name)
-    return {
-        "question": f"How many {colour} cylinders are on the table?",
-        "answer": str(total),
-        "answer_type": "count",
-        "options": [str(n) for n in range(1, 9)],
-        "mujoco": {
-            "mjcf": mjcf_document(f"counting_split_{index}", "", "".join(parts)),
-            "objects": objects,
-            "actions": ["camera"],
-            "targets": [o["name"] for o in objects if str(o["name"]).startswith("obj_")],
-        },
-        "witness": Witness(
-            deciding=tuple(counted),
-            hidden=tuple(behind),
-            # high above the front edge both screens' backs are in one view
-            route=_route((0.31, 0.0, TABLE_TOP + 0.03), forward=2, up=3),
-            in_view=tuple(n for n in counted if n not in behind),
-        ),
-    }
+    names = _place(rng, things, 0.025, parts, objects)
+    counted, behind = _in_slot_order(names[:total]), _in_slot_order(names[: left + right])
+    return _count_record(
+        f"How many {colour} cylinders are on the table?",
+        counted,
+        behind,
+        most=8,
+        mjcf=mjcf_document(f"counting_split_{index}", "", "".join(parts)),
+        objects=objects,
+        targets=[str(o["name"]) for o in objects if str(o["name"]).startswith("obj_")],
+        # high above the front edge both screens' backs are in one view
+        route=_route((0.31, 0.0, TABLE_TOP + 0.03), forward=2, up=3),
+    )
 
 
 def _contact_unequal_heights(rng: np.random.Generator, index: int) -> dict[str, object]:
@@ -719,30 +797,18 @@ def _contact_unequal_heights(rng: np.random.Generator, index: int) -> dict[str, 
         f'<freejoint/><geom type="cylinder" size="{radius:.4f} {column_half:.4f}" rgba="{COLOURS[c_col]}" mass=".1"/>'
         "</body>"
     )
-    a_name, b_name = f"{c_cube} cube", f"{c_col} column"
-    near_name = "object_b" if column_first else "object_a"
-    return {
-        "question": f"Are the {a_name} and the {b_name} touching each other?",
-        "answer": "yes" if touching else "no",
-        "answer_type": "choice",
-        "options": ["yes", "no"],
-        "mujoco": {
-            "mjcf": mjcf_document(f"contact_heights_{index}", "", world),
-            "objects": [
-                {"name": "object_a", "category": "cube", "display_name": a_name, "graspable": True},
-                {"name": "object_b", "category": "column", "display_name": b_name, "graspable": True},
-                TABLE_OBJECT,
-            ],
-            "actions": ["camera"],
-            "targets": ["object_a", "object_b"],
-        },
-        "witness": Witness(
+    return _touching_record(
+        touching,
+        mjcf_document(f"contact_heights_{index}", "", world),
+        (f"{c_cube} cube", "cube"),
+        (f"{c_col} column", "column"),
+        Witness(
             deciding=("object_a", "object_b"),
             route=_side_on(near, far),
-            in_view=(near_name,),
+            in_view=("object_b" if column_first else "object_a",),
             side_on=("object_a", "object_b"),
         ),
-    }
+    )
 
 
 def _attribute_recognition(rng: np.random.Generator, index: int) -> dict[str, object]:
@@ -759,12 +825,7 @@ def _attribute_recognition(rng: np.random.Generator, index: int) -> dict[str, ob
     things += [(shape, answer, front[0]), (shape, wrong, front[1])]
     parts = [table(), SIDE_SCREENS]
     objects: list[dict[str, object]] = [*SIDE_SCREEN_OBJECTS, TABLE_OBJECT]
-    names = [""] * len(things)
-    for slot, i in enumerate(rng.permutation(len(things))):
-        s, c, (x, y) = things[int(i)]
-        names[int(i)] = f"obj_{slot}"
-        parts.append(_body(f"obj_{slot}", s, size, COLOURS[c], x, y))
-        objects.append({"name": f"obj_{slot}", "category": s, "display_name": f"{c} {s}", "graspable": True})
+    names = _place(rng, things, size, parts, objects)
     options = _answer_at([wrong], answer, index)
     return {
         "question": f"What colour is the {shape} hidden behind one of the screens: {options[0]} or {options[1]}?",
@@ -804,12 +865,7 @@ def _container_contents(rng: np.random.Generator, index: int) -> dict[str, objec
     for k, bc in enumerate(box_colours):
         parts.append(_deep_box(f"box_{k}", *boxes[k], COLOURS[bc]))
         objects.append({"name": f"box_{k}", "category": "box", "display_name": f"{bc} box", "container": True})
-    names = [""] * len(things)
-    for slot, i in enumerate(rng.permutation(len(things))):
-        s, c, (x, y), base = things[int(i)]
-        names[int(i)] = f"obj_{slot}"
-        parts.append(_body(f"obj_{slot}", s, size, COLOURS[c], x, y, base=base))
-        objects.append({"name": f"obj_{slot}", "category": s, "display_name": f"{c} {s}", "graspable": True})
+    names = _place(rng, things, size, parts, objects)
     document = mjcf_document(f"container_contents_{index}", "", "".join(parts))
     return _which_holder(
         index, "box", box_colours, holder, f"{colour} {shape}", document, objects, names, _look_down_into(boxes[holder])
@@ -903,14 +959,7 @@ def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
         {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
         TABLE_OBJECT,
     ]
-    names = [""] * len(things)
-    for slot, i in enumerate(rng.permutation(len(things))):
-        shape, colour, (x, y) = things[int(i)]
-        names[int(i)] = f"obj_{slot}"
-        parts.append(_body(f"obj_{slot}", shape, size, COLOURS[colour], x, y))
-        objects.append(
-            {"name": f"obj_{slot}", "category": shape, "display_name": f"{colour} {shape}", "graspable": True}
-        )
+    names = _place(rng, things, size, parts, objects)
     options = _answer_at(others, target, index)
     route = _route((cab[0], cab[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
     return {
@@ -962,12 +1011,7 @@ def _cabinet_contents(rng: np.random.Generator, index: int) -> dict[str, object]
         objects.append(
             {"name": f"cabinet_{k}", "category": "cabinet", "display_name": f"{cc} cabinet", "container": True}
         )
-    names = [""] * len(things)
-    for slot, i in enumerate(rng.permutation(len(things))):
-        s, c, (x, y) = things[int(i)]
-        names[int(i)] = f"obj_{slot}"
-        parts.append(_body(f"obj_{slot}", s, size, COLOURS[c], x, y))
-        objects.append({"name": f"obj_{slot}", "category": s, "display_name": f"{c} {s}", "graspable": True})
+    names = _place(rng, things, size, parts, objects)
     at = spots[holder]
     forward = round((at[0] - START_POS[0]) / MOVE_STEP)
     route = _route((at[0], at[1], TABLE_TOP + 0.03), forward=forward, left=3 * sides[holder])
@@ -1017,12 +1061,7 @@ def _wall_attribute(rng: np.random.Generator, index: int) -> dict[str, object]:
         {"name": "wall", "category": "wall", "display_name": "tall grey wall"},
         TABLE_OBJECT,
     ]
-    names = [""] * len(things)
-    for slot, i in enumerate(rng.permutation(len(things))):
-        c, (x, y) = things[int(i)]
-        names[int(i)] = f"obj_{slot}"
-        parts.append(_body(f"obj_{slot}", shape, size, COLOURS[c], x, y))
-        objects.append({"name": f"obj_{slot}", "category": shape, "display_name": f"{c} {shape}", "graspable": True})
+    names = _place(rng, [(shape, c, spot) for c, spot in things], size, parts, objects)
     options = _answer_at(wrong, answer, index)
     # past the open end, level with the wall's line, facing the object
     route = _route((hidden_at[0], hidden_at[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
@@ -1087,34 +1126,19 @@ def _counting_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, obje
         {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
         TABLE_OBJECT,
     ]
-    counted, hidden = [], []
-    for slot, i in enumerate(rng.permutation(len(things))):
-        c, (x, y) = things[int(i)]
-        name = f"obj_{slot}"
-        parts.append(_body(name, "cube", 0.025, COLOURS[c], x, y))
-        objects.append({"name": name, "category": "cube", "display_name": f"{c} cube", "graspable": True})
-        if int(i) < total:
-            counted.append(name)
-            if int(i) < inside:
-                hidden.append(name)
-    return {
-        "question": f"How many {colour} cubes are there on the table, inside the {cab_colour} cabinet and out?",
-        "answer": str(total),
-        "answer_type": "count",
-        "options": [str(n) for n in range(1, 7)],
-        "mujoco": {
-            "mjcf": mjcf_document(f"counting_cabinet_{index}", "", "".join(parts)),
-            "objects": objects,
-            "actions": ["camera"],
-            "targets": counted,
-        },
-        "witness": Witness(
-            deciding=tuple(counted),
-            hidden=tuple(hidden),
-            route=_into_cabinet(cab, open_side),
-            in_view=(*(n for n in counted if n not in hidden), "cabinet"),
-        ),
-    }
+    names = _place(rng, [("cube", c, spot) for c, spot in things], 0.025, parts, objects)
+    counted, hidden = _in_slot_order(names[:total]), _in_slot_order(names[:inside])
+    return _count_record(
+        f"How many {colour} cubes are there on the table, inside the {cab_colour} cabinet and out?",
+        counted,
+        hidden,
+        most=6,
+        mjcf=mjcf_document(f"counting_cabinet_{index}", "", "".join(parts)),
+        objects=objects,
+        targets=list(counted),
+        route=_into_cabinet(cab, open_side),
+        also_in_view=("cabinet",),
+    )
 
 
 def _distance_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, object]:
@@ -1141,31 +1165,18 @@ def _distance_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, obje
         + _body("object_a", shape_a, 0.03, COLOURS[ca], *pa)
         + _body("object_b", shape_b, 0.03, COLOURS[cb], *pb)
     )
-    return {
-        # the cabinet is not named: where the reference is, is for the explorer to find
-        "question": f"Which object is closer to the {cr} cylinder: the {name_a} or the {name_b}?",
-        "answer": name_a if da < db else name_b,
-        "answer_type": "choice",
-        "options": [name_a, name_b],
-        "mujoco": {
-            "mjcf": mjcf_document(f"distance_cabinet_{index}", "", world),
-            "objects": [
-                {"name": "reference", "category": "cylinder", "display_name": f"{cr} cylinder"},
-                {"name": "object_a", "category": shape_a, "display_name": name_a},
-                {"name": "object_b", "category": shape_b, "display_name": name_b},
-                {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
-                TABLE_OBJECT,
-            ],
-            "actions": ["camera"],
-            "targets": ["reference", "object_a", "object_b"],
-        },
-        "witness": Witness(
-            deciding=("reference", "object_a", "object_b"),
-            hidden=("reference",),
-            route=_into_cabinet(cab, open_side),
-            in_view=("object_a", "object_b", "cabinet"),
-        ),
-    }
+    # the question does not name the cabinet: where the reference is, is for the explorer to find
+    return _nearer_record(
+        index // 2,  # the nearer is the first option at even index // 2 (first_nearer above)
+        mjcf_document(f"distance_cabinet_{index}", "", world),
+        f"{cr} cylinder",
+        (name_a, shape_a),
+        (name_b, shape_b),
+        da < db,
+        [{"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True}],
+        _into_cabinet(cab, open_side),
+        also_in_view=("cabinet",),
+    )
 
 
 def _contact_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, object]:
@@ -1189,31 +1200,20 @@ def _contact_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, objec
         _body("object_a", "cube", half, COLOURS[c_a], *spots[0]),
         _body("object_b", "cube", half, COLOURS[c_b], *spots[1]),
     ]
-    a_name, b_name = f"{c_a} cube", f"{c_b} cube"
-    return {
-        # the cabinet is not named: where the pair is, is for the explorer to find
-        "question": f"Are the {a_name} and the {b_name} touching each other?",
-        "answer": "yes" if touching else "no",
-        "answer_type": "choice",
-        "options": ["yes", "no"],
-        "mujoco": {
-            "mjcf": mjcf_document(f"contact_cabinet_{index}", "", "".join(parts)),
-            "objects": [
-                {"name": "object_a", "category": "cube", "display_name": a_name, "graspable": True},
-                {"name": "object_b", "category": "cube", "display_name": b_name, "graspable": True},
-                {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
-                TABLE_OBJECT,
-            ],
-            "actions": ["camera"],
-            "targets": ["object_a", "object_b"],
-        },
-        "witness": Witness(
+    # the question does not name the cabinet: where the pair is, is for the explorer to find
+    return _touching_record(
+        touching,
+        mjcf_document(f"contact_cabinet_{index}", "", "".join(parts)),
+        (f"{c_a} cube", "cube"),
+        (f"{c_b} cube", "cube"),
+        Witness(
             deciding=("object_a", "object_b"),
             hidden=("object_a", "object_b"),
             route=_into_cabinet(cab, open_side),
             in_view=("cabinet",),
         ),
-    }
+        ({"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},),
+    )
 
 
 GENERATORS: tuple[Generator, ...] = (
