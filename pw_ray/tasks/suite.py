@@ -943,6 +943,17 @@ def _cabinet(name: str, x: float, y: float, open_side: int, rgba: str) -> str:
     return f'<body name="{name}" pos="{x:.4f} {y:.4f} {TABLE_TOP}">{"".join(walls)}</body>'
 
 
+def _cabinet_spot(rng: np.random.Generator) -> tuple[float, float]:
+    """Where a lone cabinet stands: behind the plain-view slots, near the table's centre line."""
+    return float(rng.uniform(0.12, 0.2)), float(rng.uniform(-0.04, 0.04))
+
+
+def _into_cabinet(cab: tuple[float, float], open_side: int) -> tuple[str, ...]:
+    """Out to the cabinet's open side (0.75 m), forward level with it, and turn to face it."""
+    # sideways first: going forward first would pass just above the cabinet
+    return _sideways_first(_route((cab[0], cab[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side))
+
+
 def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object]:
     """An object inside a cabinet open on one side only; one object of each of the three
     options' shapes stands in plain view (a forced guess is right a third of the time)."""
@@ -950,7 +961,7 @@ def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
     cab_colour, *colours = (str(c) for c in rng.choice(list(COLOURS), size=5, replace=False))
     open_side = 1 if index % 2 == 0 else -1  # each side equally often: no side is a safe guess
     size = float(rng.uniform(0.022, 0.026))
-    cab = (float(rng.uniform(0.12, 0.2)), float(rng.uniform(-0.04, 0.04)))
+    cab = _cabinet_spot(rng)
     front = _front_slots(rng, 3)
     things = [(target, colours[0], cab), (target, colours[1], front[0])]
     things += [(shape, colour, spot) for shape, colour, spot in zip(others, colours[2:], front[1:], strict=True)]
@@ -961,7 +972,6 @@ def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
     ]
     names = _place(rng, things, size, parts, objects)
     options = _answer_at(others, target, index)
-    route = _route((cab[0], cab[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side)
     return {
         "question": f"What is inside the {cab_colour} cabinet: a {options[0]}, a {options[1]} or a {options[2]}?",
         "answer": target,
@@ -976,8 +986,7 @@ def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
         "witness": Witness(
             deciding=(names[0],),
             hidden=(names[0],),
-            # sideways first: going forward first would pass just above the cabinet
-            route=_sideways_first(route),
+            route=_into_cabinet(cab, open_side),
             in_view=(*names[1:], "cabinet"),
         ),
     }
@@ -1085,17 +1094,6 @@ def _wall_attribute(rng: np.random.Generator, index: int) -> dict[str, object]:
             in_view=(*names[1:], "wall"),
         ),
     }
-
-
-def _cabinet_spot(rng: np.random.Generator) -> tuple[float, float]:
-    """Where a lone cabinet stands: behind the plain-view slots, near the table's centre line."""
-    return float(rng.uniform(0.12, 0.2)), float(rng.uniform(-0.04, 0.04))
-
-
-def _into_cabinet(cab: tuple[float, float], open_side: int) -> tuple[str, ...]:
-    """Out to the cabinet's open side (0.75 m), forward level with it, and turn to face it."""
-    # sideways first: going forward first would pass just above the cabinet
-    return _sideways_first(_route((cab[0], cab[1], TABLE_TOP + 0.03), forward=4, left=3 * open_side))
 
 
 #: Where two objects stand inside a lone cabinet: side by side along x (across the line of sight
