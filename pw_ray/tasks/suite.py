@@ -392,54 +392,6 @@ def _front_slots(rng: np.random.Generator, count: int) -> list[tuple[float, floa
     return [slots[i] for i in rng.permutation(len(slots))[:count]]
 
 
-def _rigid_containment(rng: np.random.Generator, index: int) -> dict[str, object]:
-    """Three open boxes: one too small, two that fit; the object to store is behind a screen."""
-    shape = str(rng.choice(["cube", "cylinder"]))
-    colour, *box_colours = (str(c) for c in rng.choice(list(COLOURS), size=4, replace=False))
-    s = float(rng.uniform(0.022, 0.03))
-    inner = {
-        "too_small": s * float(rng.uniform(0.7, 0.85)),
-        "best": s * float(rng.uniform(1.25, 1.4)),
-        "loose": s * float(rng.uniform(1.8, 2.1)),
-    }
-    roles = list(inner)
-    rng.shuffle(roles)
-    ys = (-0.3, 0.0, 0.3)
-    item_x = float(rng.uniform(*HIDDEN_X))
-    parts = [table(), SCREEN, _body("item", shape, s, COLOURS[colour], item_x, 0.0)]
-    objects: list[dict[str, object]] = [
-        {"name": "item", "category": shape, "display_name": f"{colour} {shape}", "graspable": True},
-        SCREEN_OBJECT,
-        TABLE_OBJECT,
-    ]
-    names = {}
-    for role, bc, y in zip(roles, box_colours, ys, strict=True):
-        half = inner[role] + 0.016  # open_box walls are 2 x 0.008 thick, centred 0.008 inside
-        name = f"{bc}_box"
-        parts.append(open_box(name, (-0.2, y, TABLE_TOP), (half, half, 0.035), COLOURS[bc]))
-        objects.append({"name": name, "category": "box", "display_name": f"{bc} box", "container": True})
-        names[role] = f"{bc} box"
-    options = _answer_at([names[r] for r in roles if r != "best"], names["best"], index)
-    return {
-        "question": f"Which box does the {colour} {shape} fit inside best: the {options[0]}, the {options[1]} or the {options[2]}?",
-        "answer": names["best"],
-        "answer_type": "choice",
-        "options": options,
-        "mujoco": {
-            "mjcf": mjcf_document(f"containment_{index}", "", "".join(parts)),
-            "objects": objects,
-            "actions": ["camera", "pick_up", "put_inside", "put_back"],
-            "targets": ["item", *(f"{bc}_box" for bc in box_colours)],
-        },
-        "witness": Witness(
-            deciding=("item", *(f"{bc}_box" for bc in box_colours)),
-            hidden=("item",),
-            route=_over_screen((item_x, 0.0)),
-            in_view=tuple(f"{bc}_box" for bc in box_colours),
-        ),
-    }
-
-
 def _inclined_plane(rng: np.random.Generator, index: int) -> dict[str, object]:
     """Two blocks that look alike but for colour; only one is slippery enough to slide down the ramp."""
     c1, c2 = (str(c) for c in rng.choice(list(COLOURS), size=2, replace=False))
@@ -481,49 +433,6 @@ def _inclined_plane(rng: np.random.Generator, index: int) -> dict[str, object]:
             deciding=("block_1", "block_2", "ramp"),
             route=("pick_up block_1", "put block_1 on slope"),
             in_view=("block_1", "block_2", "ramp"),
-        ),
-    }
-
-
-def _stacking(rng: np.random.Generator, index: int) -> dict[str, object]:
-    """Three slabs of different footprints; one is behind the screen. Largest at the bottom is stablest."""
-    colours = [str(c) for c in rng.choice(list(COLOURS), size=3, replace=False)]
-    base = float(rng.uniform(0.026, 0.032))
-    sizes = [base * f for f in (1.0, float(rng.uniform(1.45, 1.6)), float(rng.uniform(2.0, 2.3)))]
-    order = rng.permutation(3)
-    hidden = int(rng.integers(0, 3))
-    slots = iter(_front_slots(rng, 2))
-    parts = [table(), SCREEN]
-    objects: list[dict[str, object]] = [SCREEN_OBJECT, TABLE_OBJECT]
-    hidden_at = (0.0, 0.0)
-    for i in range(3):
-        size = sizes[int(order[i])]
-        x, y = (float(rng.uniform(*HIDDEN_X)) + 0.02, 0.0) if i == hidden else next(slots)
-        if i == hidden:
-            hidden_at = (x, y)
-        parts.append(_box(f"slab_{i}", (size, size, 0.015), COLOURS[colours[i]], x, y))
-        objects.append(
-            {"name": f"slab_{i}", "category": "slab", "display_name": f"{colours[i]} slab", "graspable": True}
-        )
-    names = [f"{c} slab" for c in colours]
-    bottom_to_top = [names[i] for i in sorted(range(3), key=lambda i: -sizes[int(order[i])])]
-    return {
-        "question": f"How should you stack the {names[0]}, the {names[1]} and the {names[2]} to make the most "
-        "stable stack? List them from bottom to top.",
-        "answer": [bottom_to_top],
-        "answer_type": "sequence",
-        "options": names,
-        "mujoco": {
-            "mjcf": mjcf_document(f"stacking_{index}", "", "".join(parts)),
-            "objects": objects,
-            "actions": ["camera", "pick_up", "place", "put_back"],
-            "targets": [f"slab_{i}" for i in range(3)],
-        },
-        "witness": Witness(
-            deciding=tuple(f"slab_{i}" for i in range(3)),
-            hidden=(f"slab_{hidden}",),
-            route=_over_screen(hidden_at),
-            in_view=tuple(f"slab_{i}" for i in range(3) if i != hidden),
         ),
     }
 
@@ -600,49 +509,6 @@ def _spatial_distance(rng: np.random.Generator, index: int) -> dict[str, object]
         [SCREEN_OBJECT],
         _over_screen(ref),
     )
-
-
-def _dimensional_size(rng: np.random.Generator, index: int) -> dict[str, object]:
-    """Which of two columns is taller, when one of them stands behind the screen."""
-    ca, cb = (str(c) for c in rng.choice(list(COLOURS), size=2, replace=False))
-    heights = [float(rng.uniform(0.035, 0.045)), 0.0]
-    heights[1] = heights[0] * float(rng.uniform(1.35, 1.6))
-    rng.shuffle(heights)
-    hidden = int(rng.integers(0, 2))
-    ((fx, fy),) = _front_slots(rng, 1)
-    spots = [(float(rng.uniform(*HIDDEN_X)), 0.0), (fx, fy)]
-    if hidden == 1:
-        spots.reverse()
-    parts = [table(), SCREEN]
-    names = [f"{ca} column", f"{cb} column"]
-    objects: list[dict[str, object]] = [SCREEN_OBJECT, TABLE_OBJECT]
-    for i in range(2):
-        x, y = spots[i]
-        parts.append(
-            f'<body name="column_{i}" pos="{x:.4f} {y:.4f} {TABLE_TOP + heights[i] + 0.001:.4f}"><freejoint/>'
-            f'<geom type="cylinder" size=".02 {heights[i]:.4f}" rgba="{COLOURS[(ca, cb)[i]]}" mass=".1"/></body>'
-        )
-        objects.append({"name": f"column_{i}", "category": "column", "display_name": names[i], "graspable": True})
-    taller = int(np.argmax(heights))
-    options = _answer_at([names[1 - taller]], names[taller], index)
-    return {
-        "question": f"Which is taller: the {options[0]} or the {options[1]}?",
-        "answer": names[taller],
-        "answer_type": "choice",
-        "options": options,
-        "mujoco": {
-            "mjcf": mjcf_document(f"size_{index}", "", "".join(parts)),
-            "objects": objects,
-            "actions": ["camera"],
-            "targets": ["column_0", "column_1"],
-        },
-        "witness": Witness(
-            deciding=("column_0", "column_1"),
-            hidden=(f"column_{hidden}",),
-            route=_over_screen(spots[hidden]),
-            in_view=(f"column_{1 - hidden}",),
-        ),
-    }
 
 
 # -- the hard tier ---------------------------------------------------------------------------
@@ -943,6 +809,11 @@ def _cabinet(name: str, x: float, y: float, open_side: int, rgba: str) -> str:
     return f'<body name="{name}" pos="{x:.4f} {y:.4f} {TABLE_TOP}">{"".join(walls)}</body>'
 
 
+def _cabinet_entry(colour: str, name: str = "cabinet") -> dict[str, object]:
+    """A cabinet's registry entry."""
+    return {"name": name, "category": "cabinet", "display_name": f"{colour} cabinet", "container": True}
+
+
 def _cabinet_spot(rng: np.random.Generator) -> tuple[float, float]:
     """Where a lone cabinet stands: behind the plain-view slots, near the table's centre line."""
     return float(rng.uniform(0.12, 0.2)), float(rng.uniform(-0.04, 0.04))
@@ -967,7 +838,7 @@ def _cabinet_occlusion(rng: np.random.Generator, index: int) -> dict[str, object
     things += [(shape, colour, spot) for shape, colour, spot in zip(others, colours[2:], front[1:], strict=True)]
     parts = [table(), _cabinet("cabinet", *cab, open_side, COLOURS[cab_colour])]
     objects: list[dict[str, object]] = [
-        {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
+        _cabinet_entry(cab_colour),
         TABLE_OBJECT,
     ]
     names = _place(rng, things, size, parts, objects)
@@ -1017,9 +888,7 @@ def _cabinet_contents(rng: np.random.Generator, index: int) -> dict[str, object]
     objects: list[dict[str, object]] = [TABLE_OBJECT]
     for k, cc in enumerate(cab_colours):
         parts.append(_cabinet(f"cabinet_{k}", *spots[k], sides[k], COLOURS[cc]))
-        objects.append(
-            {"name": f"cabinet_{k}", "category": "cabinet", "display_name": f"{cc} cabinet", "container": True}
-        )
+        objects.append(_cabinet_entry(cc, f"cabinet_{k}"))
     names = _place(rng, things, size, parts, objects)
     at = spots[holder]
     forward = round((at[0] - START_POS[0]) / MOVE_STEP)
@@ -1121,7 +990,7 @@ def _counting_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, obje
     cab_colour = str(rng.choice(others))
     parts = [table(), _cabinet("cabinet", *cab, open_side, COLOURS[cab_colour])]
     objects: list[dict[str, object]] = [
-        {"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},
+        _cabinet_entry(cab_colour),
         TABLE_OBJECT,
     ]
     names = _place(rng, [("cube", c, spot) for c, spot in things], 0.025, parts, objects)
@@ -1171,7 +1040,7 @@ def _distance_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, obje
         (name_a, shape_a),
         (name_b, shape_b),
         da < db,
-        [{"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True}],
+        [_cabinet_entry(cab_colour)],
         _into_cabinet(cab, open_side),
         also_in_view=("cabinet",),
     )
@@ -1210,19 +1079,177 @@ def _contact_in_cabinet(rng: np.random.Generator, index: int) -> dict[str, objec
             route=_into_cabinet(cab, open_side),
             in_view=("cabinet",),
         ),
-        ({"name": "cabinet", "category": "cabinet", "display_name": f"{cab_colour} cabinet", "container": True},),
+        (_cabinet_entry(cab_colour),),
     )
+
+
+# Three measurements of the standard tier (size, containment, stacking) once hid one object behind
+# a flat screen that the start view shows whole, so a one-step explorer predicts rightly where to
+# look, and greedy exploration answered every instance. Here that object stands inside a lone
+# side-open cabinet instead: the same question, with the cabinet's unseen closed side.
+
+#: A column inside a cabinet is seen whole only below the sight line over the opening's upper
+#: edge: from the witness pose (0.75 m out, 0.3 m above the table) that line crosses the cabinet's
+#: middle 12 cm above the table (the interior is 14.4 cm tall), so the columns here are 5-7 cm
+#: and 1.35-1.6 times that (at most 11.2 cm).
+CABINET_COLUMN_HALF = (0.025, 0.035)
+
+
+def _column(name: str, x: float, y: float, half_height: float, rgba: str) -> str:
+    return (
+        f'<body name="{name}" pos="{x:.4f} {y:.4f} {TABLE_TOP + half_height + 0.001:.4f}"><freejoint/>'
+        f'<geom type="cylinder" size=".02 {half_height:.4f}" rgba="{rgba}" mass=".1"/></body>'
+    )
+
+
+def _dimensional_size(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """Which of two columns is taller, when one of them stands inside a cabinet open on one side
+    only (the taller or the shorter, drawn); the other stands in plain view."""
+    ca, cb, cab_colour = (str(c) for c in rng.choice(list(COLOURS), size=3, replace=False))
+    open_side = 1 if index % 2 == 0 else -1  # each side equally often: no side is a safe guess
+    heights = [float(rng.uniform(*CABINET_COLUMN_HALF)), 0.0]
+    heights[1] = heights[0] * float(rng.uniform(1.35, 1.6))
+    rng.shuffle(heights)
+    hidden = int(rng.integers(0, 2))
+    cab = _cabinet_spot(rng)
+    ((fx, fy),) = _front_slots(rng, 1)
+    inside = (cab[0] + float(rng.uniform(-0.01, 0.01)), cab[1] + float(rng.uniform(-0.01, 0.01)))
+    spots = [inside, (fx, fy)] if hidden == 0 else [(fx, fy), inside]
+    names = [f"{ca} column", f"{cb} column"]
+    parts = [table(), _cabinet("cabinet", *cab, open_side, COLOURS[cab_colour])]
+    objects: list[dict[str, object]] = [_cabinet_entry(cab_colour), TABLE_OBJECT]
+    for i in range(2):
+        parts.append(_column(f"column_{i}", *spots[i], heights[i], COLOURS[(ca, cb)[i]]))
+        objects.append({"name": f"column_{i}", "category": "column", "display_name": names[i], "graspable": True})
+    taller = int(np.argmax(heights))
+    # the answer's place by index // 2, so that it is independent of the open side (index % 2)
+    options = _answer_at([names[1 - taller]], names[taller], index // 2)
+    return {
+        "question": f"Which is taller: the {options[0]} or the {options[1]}?",
+        "answer": names[taller],
+        "answer_type": "choice",
+        "options": options,
+        "mujoco": {
+            "mjcf": mjcf_document(f"size_{index}", "", "".join(parts)),
+            "objects": objects,
+            "actions": ["camera"],
+            "targets": ["column_0", "column_1"],
+        },
+        "witness": Witness(
+            deciding=("column_0", "column_1"),
+            hidden=(f"column_{hidden}",),
+            route=_into_cabinet(cab, open_side),
+            in_view=(f"column_{1 - hidden}", "cabinet"),
+        ),
+    }
+
+
+def _rigid_containment(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """Three open boxes in plain view: one too small, two that fit; the object to store stands
+    inside a cabinet open on one side only (the question does not name the cabinet)."""
+    shape = str(rng.choice(["cube", "cylinder"]))
+    colour, cab_colour, *box_colours = (str(c) for c in rng.choice(list(COLOURS), size=5, replace=False))
+    open_side = 1 if index % 2 == 0 else -1
+    s = float(rng.uniform(0.022, 0.03))
+    inner = {
+        "too_small": s * float(rng.uniform(0.7, 0.85)),
+        "best": s * float(rng.uniform(1.25, 1.4)),
+        "loose": s * float(rng.uniform(1.8, 2.1)),
+    }
+    roles = list(inner)
+    rng.shuffle(roles)
+    cab = _cabinet_spot(rng)
+    item_at = (cab[0] + float(rng.uniform(-0.02, 0.02)), cab[1] + float(rng.uniform(-0.02, 0.02)))
+    parts = [
+        table(),
+        _cabinet("cabinet", *cab, open_side, COLOURS[cab_colour]),
+        _body("item", shape, s, COLOURS[colour], *item_at),
+    ]
+    objects: list[dict[str, object]] = [
+        {"name": "item", "category": shape, "display_name": f"{colour} {shape}", "graspable": True},
+        _cabinet_entry(cab_colour),
+        TABLE_OBJECT,
+    ]
+    names = {}
+    for role, bc, y in zip(roles, box_colours, (-0.3, 0.0, 0.3), strict=True):
+        half = inner[role] + 0.016  # open_box walls are 2 x 0.008 thick, centred 0.008 inside
+        name = f"{bc}_box"
+        parts.append(open_box(name, (-0.2, y, TABLE_TOP), (half, half, 0.035), COLOURS[bc]))
+        objects.append({"name": name, "category": "box", "display_name": f"{bc} box", "container": True})
+        names[role] = f"{bc} box"
+    # three places and two sides: every pairing once in six instances
+    options = _answer_at([names[r] for r in roles if r != "best"], names["best"], index)
+    return {
+        "question": f"Which box does the {colour} {shape} fit inside best: the {options[0]}, the {options[1]} or the {options[2]}?",
+        "answer": names["best"],
+        "answer_type": "choice",
+        "options": options,
+        "mujoco": {
+            "mjcf": mjcf_document(f"containment_{index}", "", "".join(parts)),
+            "objects": objects,
+            "actions": ["camera", "pick_up", "put_inside", "put_back"],
+            "targets": ["item", *(f"{bc}_box" for bc in box_colours)],
+        },
+        "witness": Witness(
+            deciding=("item", *(f"{bc}_box" for bc in box_colours)),
+            hidden=("item",),
+            route=_into_cabinet(cab, open_side),
+            in_view=(*(f"{bc}_box" for bc in box_colours), "cabinet"),
+        ),
+    }
+
+
+def _stacking(rng: np.random.Generator, index: int) -> dict[str, object]:
+    """Three slabs of different footprints; one (which, drawn) stands inside a cabinet open on one
+    side only, the others in plain view. Largest at the bottom is stablest."""
+    colours = [str(c) for c in rng.choice(list(COLOURS), size=4, replace=False)]
+    cab_colour = colours.pop()
+    open_side = 1 if index % 2 == 0 else -1
+    base = float(rng.uniform(0.026, 0.032))
+    # the largest is at most 7.4 cm across half: centred, it clears the 8.4 cm half interior
+    sizes = [base * f for f in (1.0, float(rng.uniform(1.45, 1.6)), float(rng.uniform(2.0, 2.3)))]
+    order = rng.permutation(3)
+    hidden = int(rng.integers(0, 3))
+    cab = _cabinet_spot(rng)
+    slots = iter(_front_slots(rng, 2))
+    parts = [table(), _cabinet("cabinet", *cab, open_side, COLOURS[cab_colour])]
+    objects: list[dict[str, object]] = [_cabinet_entry(cab_colour), TABLE_OBJECT]
+    for i in range(3):
+        size = sizes[int(order[i])]
+        x, y = cab if i == hidden else next(slots)
+        parts.append(_box(f"slab_{i}", (size, size, 0.015), COLOURS[colours[i]], x, y))
+        objects.append(
+            {"name": f"slab_{i}", "category": "slab", "display_name": f"{colours[i]} slab", "graspable": True}
+        )
+    names = [f"{c} slab" for c in colours]
+    bottom_to_top = [names[i] for i in sorted(range(3), key=lambda i: -sizes[int(order[i])])]
+    return {
+        "question": f"How should you stack the {names[0]}, the {names[1]} and the {names[2]} to make the most "
+        "stable stack? List them from bottom to top.",
+        "answer": [bottom_to_top],
+        "answer_type": "sequence",
+        "options": names,
+        "mujoco": {
+            "mjcf": mjcf_document(f"stacking_{index}", "", "".join(parts)),
+            "objects": objects,
+            "actions": ["camera", "pick_up", "place", "put_back"],
+            "targets": [f"slab_{i}" for i in range(3)],
+        },
+        "witness": Witness(
+            deciding=tuple(f"slab_{i}" for i in range(3)),
+            hidden=(f"slab_{hidden}",),
+            route=_into_cabinet(cab, open_side),
+            in_view=(*(f"slab_{i}" for i in range(3) if i != hidden), "cabinet"),
+        ),
+    }
 
 
 GENERATORS: tuple[Generator, ...] = (
     Generator("occlusion", "Perceptual Grounding", "Partial Occlusion", "occlusion", _partial_occlusion),
     Generator("counting", "Enumerative Perception", "Counting w Occlusion", "counting", _counting_with_occlusion),
     Generator("contact", "Spatial Relations", "Physical Contact", "touching", _physical_contact),
-    Generator("containment", "Physical Structure", "Rigid Containment", "storage", _rigid_containment),
     Generator("slope", "Physical Dynamics", "Inclined Plane", "slope", _inclined_plane),
-    Generator("stacking", "Physical Dynamics", "Stacking & Stability", "stacking", _stacking),
     Generator("distance", "Metric Comparison", "Spatial Distance", "distance", _spatial_distance),
-    Generator("size", "Metric Comparison", "Dimensional Size", "size", _dimensional_size),
     Generator(
         "container_view", "Perceptual Grounding", "Occlusion in Containers", "occlusion", _container_occlusion, "hard"
     ),
@@ -1289,6 +1316,9 @@ GENERATORS: tuple[Generator, ...] = (
         _contact_in_cabinet,
         "hard",
     ),
+    Generator("size", "Metric Comparison", "Dimensional Size", "size", _dimensional_size, "hard"),
+    Generator("containment", "Physical Structure", "Rigid Containment", "storage", _rigid_containment, "hard"),
+    Generator("stacking", "Physical Dynamics", "Stacking & Stability", "stacking", _stacking, "hard"),
 )
 
 
