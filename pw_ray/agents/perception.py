@@ -23,6 +23,12 @@ from pw_ray.world.observation import Observation
 #: At most this many points per object and image (evenly subsampled), to keep merging cheap.
 MAX_POINTS = 1500
 
+#: Depth step (metres) between neighbouring pixels that marks another surface in front: an
+#: object's own surface changes depth from one pixel to the next by about a pixel's footprint
+#: (6 mm at a tabletop's 1.2 m) times its slope, so a step of the agents' 2 cm voxel is an edge.
+#: Within the same 2 cm of an object's highest point, a visible point counts as its top.
+DEPTH_STEP = 0.02
+
 #: Basic colour terms (Berlin & Kay) by hue in degrees; greys are told apart by saturation.
 HUES = {"red": 0.0, "orange": 30.0, "yellow": 55.0, "green": 120.0, "blue": 225.0, "purple": 280.0, "pink": 330.0}
 ACHROMATIC = ("black", "grey", "gray", "white")
@@ -45,6 +51,14 @@ class Percept:
     """How many images it was seen in."""
     distance: float = 1.0
     """Camera distance (metres) of the image where it was seen best."""
+    top_seen: bool = True
+    """Whether an image showed the object's highest visible points with nothing nearer just
+    above them in the image (and inside the frame): then its top was seen, not cut off by an
+    occluder such as a shelf above it, and the highest point measured is the top."""
+    whole: bool = True
+    """Whether an image showed its silhouette with no edge cut, by the frame or by a nearer
+    surface beside it: then every extent measured in that image is the object's own, not a
+    lower bound."""
 
     @cached_property
     def centroid(self) -> np.ndarray:
@@ -119,8 +133,8 @@ def perceive(obs: Observation) -> dict[str, Percept]:
 
 
 def _perceive(obs: Observation) -> dict[str, Percept]:
-    points = world_points(obs)
-    if obs.segmentation is None or points is None:  # nothing to measure without both channels
+    points, depth = world_points(obs), obs.depth
+    if obs.segmentation is None or points is None or depth is None:  # nothing to measure without both
         return {}
     out: dict[str, Percept] = {}
     for name, seen in obs.seen.items():
@@ -142,8 +156,32 @@ def _perceive(obs: Observation) -> dict[str, Percept]:
             pts,
             colour,  # type: ignore[arg-type]
             distance=distance,
+            top_seen=_top_seen(mask, depth, points),
+            whole=not _cut(mask, depth).any(),
         )
     return out
+
+
+def _cut(mask: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """The object's pixels where its silhouette is cut: on the frame's edge, or beside (above,
+    below, left or right) a pixel of another surface nearer by more than a depth step."""
+    cut = np.zeros_like(mask)
+    for axis in (0, 1):
+        for shift in (1, -1):  # rolled by +1, each pixel holds its upper (left) neighbour's values
+            neighbour_mask, neighbour_depth = np.roll(mask, shift, axis), np.roll(depth, shift, axis)
+            cut |= mask & ~neighbour_mask & (neighbour_depth < depth - DEPTH_STEP)
+    # the frame's edges (where the roll wrapped round)
+    for edge in (np.s_[0, :], np.s_[-1, :], np.s_[:, 0], np.s_[:, -1]):
+        cut[edge] |= mask[edge]
+    return cut
+
+
+def _top_seen(mask: np.ndarray, depth: np.ndarray, points: np.ndarray) -> bool:
+    """Whether the object's silhouette is uncut near its highest visible point: neither the frame
+    nor a nearer surface beside it there (a shelf above it, a wall in front) can hide more of it
+    higher up."""
+    top = float(points[mask][:, 2].max())
+    return not bool(np.any(_cut(mask, depth) & (points[..., 2] >= top - DEPTH_STEP)))
 
 
 def merge(percepts: Iterable[Mapping[str, Percept]]) -> dict[str, Percept]:
@@ -165,6 +203,8 @@ def merge(percepts: Iterable[Mapping[str, Percept]]) -> dict[str, Percept]:
             best.colour,
             views=sum(p.views for p in ps),
             distance=best.distance,
+            top_seen=any(p.top_seen for p in ps),
+            whole=any(p.whole for p in ps),
         )
     return merged
 

@@ -4,6 +4,7 @@ and no confident answer when the view cannot show it."""
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -141,6 +142,21 @@ def test_height_is_a_lower_bound_while_the_base_is_hidden() -> None:
     assert reply.confidence <= 0.5, reply.reasoning
 
 
+def test_height_is_a_lower_bound_while_a_shelf_hides_the_top() -> None:
+    # a 10 cm column under a shelf 11 cm up: from the front the shelf's edge cuts it off at about
+    # 7.7 cm, below the 9 cm column in plain view, so only a lower bound is measured (taking the
+    # highest point seen for the top answers "red column" with confidence 0.997)
+    shelf = (
+        f'<body name="shelf"><geom type="box" size=".08 .15 .005" pos="-.1 0 {TOP + 0.11}" rgba=".5 .5 .5 1"/></body>'
+    )
+    world = shelf + body("tall", (0.025, 0.025, 0.05), BLUE, -0.1, 0.0)
+    world += body("short", (0.02, 0.02, 0.045), RED, -0.1, 0.25)
+    route = views(world, [*HEIGHT_REGISTRY, {"name": "shelf", "category": "shelf"}], [FRONT])
+    reply = ANSWER.answer_sync(HEIGHT_Q, route)
+    assert "blue column" in reply.reasoning and "or more" in reply.reasoning, reply.reasoning
+    assert reply.confidence <= 0.5, reply.reasoning
+
+
 # -- containment ---------------------------------------------------------------------------------
 
 
@@ -180,6 +196,22 @@ def test_stacking_puts_the_largest_footprint_at_the_bottom() -> None:
     route = views(world, registry, [ABOVE, OVERHEAD])
     reply = ANSWER.answer_sync(q, route)
     assert reply.answer == "blue slab, green slab, red slab" and reply.confidence > 0.8, reply.reasoning
+
+
+def test_stacking_footprint_is_a_lower_bound_while_cut_off() -> None:
+    # the largest slab stands mostly behind the screen: its visible strip (58 cm2) looks smaller
+    # than the middle one (74 cm2), so ranking by what is visible would put it second (with
+    # confidence 0.75 from these two views); cut off by the screen's edge, it is only a lower bound
+    world = screen(0.1) + body("s1", (0.03, 0.03, 0.015), RED, -0.2, -0.25)
+    world += body("s2", (0.07, 0.07, 0.015), BLUE, 0.25, 0.2) + body("s3", (0.045, 0.045, 0.015), GREEN, -0.2, 0.0)
+    registry = _registry(("s1", "slab", "red slab"), ("s2", "slab", "blue slab"), ("s3", "slab", "green slab"))
+    q = question(
+        "How should you stack the red slab, the blue slab and the green slab? List them from bottom to top.",
+        ["red slab", "blue slab", "green slab"],
+        "sequence",
+    )
+    reply = ANSWER.answer_sync(q, views(world, [*registry, {"name": "screen", "category": "screen"}], [FRONT, FRONT]))
+    assert re.search(r"blue slab \d+ cm2 or more", reply.reasoning) and reply.confidence <= 0.5, reply.reasoning
 
 
 # -- sliding ----------------------------------------------------------------------------------------

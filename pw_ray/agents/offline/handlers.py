@@ -362,8 +362,9 @@ def distance(ev: Evidence) -> AnswerReply:
 
 def height(ev: Evidence) -> AnswerReply:
     """Which option is taller (or shorter): top above the surface it stands on. An object whose
-    base has not been seen (an occluder hides its lower part) has only a lower bound on its
-    height, which decides nothing unless it already exceeds the others."""
+    base has not been seen (an occluder hides its lower part), or whose top no image showed (a
+    shelf or the frame cut it off), has only a lower bound on its height, which decides nothing
+    unless it already exceeds the others."""
     options = [(o, ev.option(o)) for o in ev.question.option_texts]
     if any(p is None for _, p in options):
         return _unknown("not every option has been seen")
@@ -372,7 +373,7 @@ def height(ev: Evidence) -> AnswerReply:
     for o, p in options:
         assert p is not None
         s = support_of(p, ev.route, ev.seen, ev.cal)
-        if s is None or float(p.lo[2]) - s.level > ev.cal.voxel:
+        if s is None or float(p.lo[2]) - s.level > ev.cal.voxel or not p.top_seen:
             bounded.add(o)
         heights[o] = float(p.hi[2]) - (s.level if s is not None else float(p.lo[2]))
     low = bool({"shorter", "shortest", "lower", "lowest"} & set(tokens(ev.question.text)))
@@ -384,7 +385,7 @@ def height(ev: Evidence) -> AnswerReply:
         f"{o} {h * 100:.1f} cm{' or more' if o in bounded else ''}" for o, h in heights.items()
     )
     if open_ended:
-        return AnswerReply(pick, 0.5, reasoning + "; not every base has been seen")
+        return AnswerReply(pick, 0.5, reasoning + "; not every base and top has been seen")
     margin = abs(heights[pick] - heights[ordered[1]]) if len(ordered) > 1 else math.inf
     seen = [p for _, p in options if p is not None]
     sigma = max(ev.footprint(p) for p in seen)
@@ -502,8 +503,11 @@ def sliding(ev: Evidence) -> AnswerReply:
 # -- order (stacking) -------------------------------------------------------------------------
 
 
-def _footprints(ev: Evidence, views: Sequence[Mapping[str, Percept]]) -> dict[str, float] | None:
-    """Each option's footprint, the largest any single image shows (objects may move between images)."""
+def _footprints(
+    ev: Evidence, views: Sequence[Mapping[str, Percept]], whole: set[str] | None = None
+) -> dict[str, float] | None:
+    """Each option's footprint, the largest any single image shows (objects may move between
+    images); the options some image showed whole (no edge cut) are added to ``whole``."""
     sizes: dict[str, float] = {}
     for view in views:
         for option in ev.question.option_texts:
@@ -511,26 +515,34 @@ def _footprints(ev: Evidence, views: Sequence[Mapping[str, Percept]]) -> dict[st
             if found:
                 p = max(found, key=lambda q: q.pixels)
                 sizes[option] = max(sizes.get(option, 0.0), float(np.prod(p.hi[:2] - p.lo[:2])))
+                if whole is not None and p.whole:
+                    whole.add(option)
     return sizes if ev.question.option_texts and set(sizes) == set(ev.question.option_texts) else None
 
 
 def order(ev: Evidence) -> AnswerReply:
     """The most stable stack: largest footprint at the bottom. A partly hidden item looks smaller
     than it is, so the error of a footprint is a pixel around its edge plus what the last view
-    still added to it."""
-    sizes = _footprints(ev, ev.views)
+    still added to it; an item no image showed whole (the frame or something nearer cut its
+    silhouette) has only a lower bound, which decides nothing unless it is already the largest."""
+    whole: set[str] = set()
+    sizes = _footprints(ev, ev.views, whole)
     if sizes is None:
         return _unknown("not every item has been seen")
     ranked = sorted(sizes, key=lambda o: -sizes[o])
+    reasoning = "footprints " + ", ".join(
+        f"{o} {s * 1e4:.0f} cm2{'' if o in whole else ' or more'}" for o, s in sizes.items()
+    )
+    # a lower bound can still grow: it rules out being the smallest, never being the largest
+    if any(o not in whole for o in ranked[1:]):
+        return AnswerReply(", ".join(ranked), 0.5, reasoning + "; not every item has been seen whole")
     earlier = _footprints(ev, ev.views[:-1]) if len(ev.views) > 1 else None
     growth = max((sizes[o] - earlier[o] for o in ranked), default=0.0) if earlier else max(sizes.values())
     seen = [p for o in ranked if (p := ev.option(o)) is not None]
     edge = max(ev.footprint(p) * 2 * float(np.sum(p.hi[:2] - p.lo[:2])) for p in seen)
     margin = min((sizes[a] - sizes[b] for a, b in itertools.pairwise(ranked)), default=math.inf)
     conf = confidence(margin=margin, sigma=edge + growth, quality=min(ev.quality(p) for p in seen))
-    return AnswerReply(
-        ", ".join(ranked), conf, "footprints " + ", ".join(f"{o} {s * 1e4:.0f} cm2" for o, s in sizes.items())
-    )
+    return AnswerReply(", ".join(ranked), conf, reasoning)
 
 
 HANDLERS: dict[QuestionKind, Callable[[Evidence], AnswerReply]] = {
