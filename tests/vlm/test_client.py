@@ -6,6 +6,7 @@ import asyncio
 import base64
 import email.utils
 import logging
+import math
 import time
 
 import numpy as np
@@ -113,11 +114,14 @@ def test_429_waits_the_server_delay(server: LoopbackServer, headers: dict[str, s
 
 
 def test_429_with_an_http_date(server: LoopbackServer) -> None:
-    when = email.utils.formatdate(time.time() + 1.2, usegmt=True)  # whole seconds: waits 0.2-1.2 s
-    server.script(Scripted(429, {"error": {"message": "later"}}, {"retry-after": when}))
+    # an HTTP date holds whole seconds: 1-2 s ahead now, however long the first request takes
+    retry_at = math.floor(time.time()) + 2
+    server.script(
+        Scripted(429, {"error": {"message": "later"}}, {"retry-after": email.utils.formatdate(retry_at, usegmt=True)})
+    )
     call(provider(server))
-    first, second = server.arrivals
-    assert second.time - first.time >= 0.15
+    _, second = server.arrivals
+    assert second.time >= retry_at - 0.05  # not before the date the server named (less clock jitter)
 
 
 def test_5xx_are_retried_with_backoff_and_x_should_retry_is_obeyed(server: LoopbackServer) -> None:
