@@ -156,8 +156,8 @@ def _perceive(obs: Observation) -> dict[str, Percept]:
             pts,
             colour,  # type: ignore[arg-type]
             distance=distance,
-            top_seen=_top_seen(mask, depth, points),
-            whole=not _cut(mask, depth).any(),
+            top_seen=_top_seen(mask, cut := _cut(mask, depth), points),
+            whole=not cut.any(),
         )
     return out
 
@@ -176,12 +176,12 @@ def _cut(mask: np.ndarray, depth: np.ndarray) -> np.ndarray:
     return cut
 
 
-def _top_seen(mask: np.ndarray, depth: np.ndarray, points: np.ndarray) -> bool:
-    """Whether the object's silhouette is uncut near its highest visible point: neither the frame
-    nor a nearer surface beside it there (a shelf above it, a wall in front) can hide more of it
-    higher up."""
+def _top_seen(mask: np.ndarray, cut: np.ndarray, points: np.ndarray) -> bool:
+    """Whether the object's silhouette is uncut (``cut``: from :func:`_cut`) near its highest
+    visible point: neither the frame nor a nearer surface beside it there (a shelf above it, a
+    wall in front) can hide more of it higher up."""
     top = float(points[mask][:, 2].max())
-    return not bool(np.any(_cut(mask, depth) & (points[..., 2] >= top - DEPTH_STEP)))
+    return not bool(np.any(cut & (points[..., 2] >= top - DEPTH_STEP)))
 
 
 def merge(percepts: Iterable[Mapping[str, Percept]]) -> dict[str, Percept]:
