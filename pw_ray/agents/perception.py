@@ -52,9 +52,9 @@ class Percept:
     distance: float = 1.0
     """Camera distance (metres) of the image where it was seen best."""
     top_seen: bool = True
-    """Whether an image showed the object's highest visible points with nothing nearer just
-    above them in the image (and inside the frame): then its top was seen, not cut off by an
-    occluder such as a shelf above it, and the highest point measured is the top."""
+    """Whether an image showed the object's highest visible points with its silhouette uncut
+    there (inside the frame, nothing nearer beside them): then its top was seen, not cut off by
+    an occluder such as a shelf above it, and the highest point measured is the top."""
     whole: bool = True
     """Whether an image showed its silhouette with no edge cut, by the frame or by a nearer
     surface beside it: then every extent measured in that image is the object's own, not a

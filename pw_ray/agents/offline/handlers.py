@@ -533,7 +533,7 @@ def order(ev: Evidence) -> AnswerReply:
     reasoning = "footprints " + ", ".join(
         f"{o} {s * 1e4:.0f} cm2{'' if o in whole else ' or more'}" for o, s in sizes.items()
     )
-    # a lower bound can still grow: it rules out being the smallest, never being the largest
+    # a lower bound can still grow past the items ranked above it: only the largest may be one
     if any(o not in whole for o in ranked[1:]):
         return AnswerReply(", ".join(ranked), 0.5, reasoning + "; not every item has been seen whole")
     earlier = _footprints(ev, ev.views[:-1]) if len(ev.views) > 1 else None
