@@ -17,11 +17,14 @@ MINI = load_tasks("builtin:mini")
 ONE_EACH = [t for t in MINI if t.id.endswith("-000")]
 #: Small renders: the pool's behaviour, not pictures, is under test.
 WORLD = {"render": {"width": 96, "height": 72}}
+#: Short budgets: every method still expands, prunes and replays on every scene, and the three
+#: cabinet measurements, which run to the budget, stop at six steps instead of fifteen.
+BUDGETS = {"search": {"max_steps": 6}, "active": {"max_steps": 6}}
 
 
 @pytest.fixture(scope="module")
 def pw(ray_cluster: object):  # type: ignore[no-untyped-def]
-    with ParallelWorld(world=WORLD) as client:
+    with ParallelWorld(world=WORLD, **BUDGETS) as client:
         yield client
 
 
@@ -36,7 +39,7 @@ def test_solve_many_completes_for_every_method(pw: ParallelWorld) -> None:
 
 
 def test_ray_pool_decides_exactly_like_one_process(pw: ParallelWorld) -> None:
-    local = ParallelWorld(RunConfig.from_dict({"pool": {"backend": "local"}, "world": WORLD}))
+    local = ParallelWorld(RunConfig.from_dict({"pool": {"backend": "local"}, "world": WORLD, **BUDGETS}))
     for task in (MINI.by_id("occlusion-000"), MINI.by_id("slope-000")):
         assert pw.solve(task).decisions() == local.solve(task).decisions()
 
