@@ -59,6 +59,9 @@ class Percept:
     """Whether an image showed its silhouette with no edge cut, by the frame or by a nearer
     surface beside it: then every extent measured in that image is the object's own, not a
     lower bound."""
+    top_sight: tuple[float, float, float] = (0.0, 0.0, -1.0)
+    """Unit direction from the camera to the object's highest visible points, in the image that
+    looked down on them most steeply (straight down: (0, 0, -1))."""
 
     @cached_property
     def centroid(self) -> np.ndarray:
@@ -71,6 +74,13 @@ class Percept:
     @cached_property
     def hi(self) -> np.ndarray:
         return np.percentile(self.points, 98, axis=0)
+
+    @property
+    def top_elevation(self) -> float:
+        """Sine of the angle at which the camera looked down onto the object's top (1 from straight
+        above, 0 level with it, below 0 from underneath): a horizontal face foreshortens by this
+        factor along the line of sight."""
+        return -self.top_sight[2]
 
     @property
     def colour_name(self) -> str:
@@ -158,6 +168,7 @@ def _perceive(obs: Observation) -> dict[str, Percept]:
             distance=distance,
             top_seen=_top_seen(mask, cut := _cut(mask, depth), points),
             whole=not cut.any(),
+            top_sight=_top_sight(pts, obs.camera.pos),
         )
     return out
 
@@ -184,6 +195,14 @@ def _top_seen(mask: np.ndarray, cut: np.ndarray, points: np.ndarray) -> bool:
     return not bool(np.any(cut & (points[..., 2] >= top - DEPTH_STEP)))
 
 
+def _top_sight(points: np.ndarray, camera: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Unit direction from the camera to the points within a depth step of the highest."""
+    top = points[points[:, 2] >= points[:, 2].max() - DEPTH_STEP].mean(axis=0)
+    sight = top - np.asarray(camera)
+    x, y, z = sight / max(float(np.linalg.norm(sight)), 1e-9)
+    return float(x), float(y), float(z)
+
+
 def merge(percepts: Iterable[Mapping[str, Percept]]) -> dict[str, Percept]:
     """Combine the percepts of several images: points pooled, best pixel count kept."""
     pooled: dict[str, list[Percept]] = {}
@@ -205,6 +224,7 @@ def merge(percepts: Iterable[Mapping[str, Percept]]) -> dict[str, Percept]:
             distance=best.distance,
             top_seen=any(p.top_seen for p in ps),
             whole=any(p.whole for p in ps),
+            top_sight=max(ps, key=lambda p: p.top_elevation).top_sight,
         )
     return merged
 

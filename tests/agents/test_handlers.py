@@ -214,6 +214,29 @@ def test_stacking_footprint_is_a_lower_bound_while_cut_off() -> None:
     assert re.search(r"blue slab \d+ cm2 or more", reply.reasoning) and reply.confidence <= 0.5, reply.reasoning
 
 
+def test_stacking_footprint_seen_edge_on_is_not_trusted() -> None:
+    # the blue slab is 16 cm deep and 6 cm wide (96 cm2, the largest) and is seen only from a
+    # camera 2 cm above its top: its top face foreshortens to about a pixel row, so it measures
+    # 16 cm2 and ranks last. Trusting a pixel's footprint along the line of sight made this
+    # order 0.83 confident; a pixel over the sine of the 2-degree elevation is some 10 cm there.
+    world = body("s1", (0.025, 0.025, 0.015), RED, 0.1, -0.35) + body("s2", (0.08, 0.03, 0.015), BLUE, 0.1, 0.3)
+    world += body("s3", (0.03, 0.05, 0.015), GREEN, 0.1, -0.2)
+    registry = _registry(("s1", "slab", "red slab"), ("s2", "slab", "blue slab"), ("s3", "slab", "green slab"))
+    q = question(
+        "How should you stack the red slab, the blue slab and the green slab? List them from bottom to top.",
+        ["red slab", "blue slab", "green slab"],
+        "sequence",
+    )
+    over_red_and_green = CameraPose.looking_at((-0.1, -0.28, 1.0), (0.1, -0.28, TOP))
+    level = [CameraPose.looking_at((-0.7, y, TOP + 0.051), (0.1, y, TOP + 0.015)) for y in (0.3, 0.31)]
+    edge_on = ANSWER.answer_sync(q, views(world, registry, [over_red_and_green, *level]))
+    assert re.search(r"blue slab 1\d cm2(?! or more)", edge_on.reasoning), edge_on.reasoning
+    assert edge_on.confidence < 0.6, edge_on.reasoning
+    # from above, the same slabs give the right order, confidently
+    above = ANSWER.answer_sync(q, views(world, registry, [ABOVE, OVERHEAD]))
+    assert above.answer == "blue slab, green slab, red slab" and above.confidence > 0.8, above.reasoning
+
+
 # -- sliding ----------------------------------------------------------------------------------------
 
 

@@ -504,29 +504,58 @@ def sliding(ev: Evidence) -> AnswerReply:
 
 
 def _footprints(
-    ev: Evidence, views: Sequence[Mapping[str, Percept]], whole: set[str] | None = None
+    ev: Evidence,
+    views: Sequence[Mapping[str, Percept]],
+    whole: set[str] | None = None,
+    errors: dict[str, float] | None = None,
 ) -> dict[str, float] | None:
     """Each option's footprint, the largest any single image shows (objects may move between
-    images); the options some image showed whole (no edge cut) are added to ``whole``."""
+    images). The options some image showed whole (no edge cut, its top face seen from above)
+    are added to ``whole``; ``errors`` gets the error of each footprint from its image."""
     sizes: dict[str, float] = {}
     for view in views:
         for option in ev.question.option_texts:
             found = by_option(view, option)
-            if found:
-                p = max(found, key=lambda q: q.pixels)
-                sizes[option] = max(sizes.get(option, 0.0), float(np.prod(p.hi[:2] - p.lo[:2])))
-                if whole is not None and p.whole:
-                    whole.add(option)
+            if not found:
+                continue
+            p = max(found, key=lambda q: q.pixels)
+            extent = p.hi[:2] - p.lo[:2]
+            size = float(np.prod(extent))
+            if option not in sizes or size > sizes[option]:
+                sizes[option] = size
+                if errors is not None:
+                    errors[option] = _footprint_error(p, extent, ev.cal.pixel_footprint(p.distance, ev.focal))
+            if whole is not None and p.whole and p.top_elevation > 0:
+                whole.add(option)
     return sizes if ev.question.option_texts and set(sizes) == set(ev.question.option_texts) else None
+
+
+def _footprint_error(p: Percept, extent: np.ndarray, pixel: float) -> float:
+    """Error of a footprint ``extent`` (x, y) measured on ``p``'s top face: each edge is exact to
+    a pixel across the line of sight and to a pixel over the sine of the elevation along it (a
+    horizontal face foreshortens), so an edge's x and y errors mix the two by the sight's
+    horizontal direction; the area's error is each extent's two edges times the other extent."""
+    if p.top_elevation <= 0:
+        return math.inf  # the top face was not seen: its extent along the line of sight is unknown
+    ux, uy, _ = p.top_sight
+    horizontal = math.hypot(ux, uy) or 1.0  # straight down: no direction is foreshortened
+    ux, uy = ux / horizontal, uy / horizontal
+    stretch = 1 / p.top_elevation
+    sigma_x = pixel * math.hypot(uy, ux * stretch)
+    sigma_y = pixel * math.hypot(ux, uy * stretch)
+    return 2 * (sigma_x * float(extent[1]) + sigma_y * float(extent[0]))
 
 
 def order(ev: Evidence) -> AnswerReply:
     """The most stable stack: largest footprint at the bottom. A partly hidden item looks smaller
-    than it is, so the error of a footprint is a pixel around its edge plus what the last view
-    still added to it; an item no image showed whole (the frame or something nearer cut its
-    silhouette) has only a lower bound, which decides nothing unless it is already the largest."""
+    than it is, so the error of a footprint is a pixel around its edge, stretched along the line
+    of sight by how obliquely its top was seen, plus what the last view still added to it; an
+    item no image showed whole (the frame or something nearer cut its silhouette, or its top face
+    was never seen from above) has only a lower bound, which decides nothing unless it is
+    already the largest."""
     whole: set[str] = set()
-    sizes = _footprints(ev, ev.views, whole)
+    errors: dict[str, float] = {}
+    sizes = _footprints(ev, ev.views, whole, errors)
     if sizes is None:
         return _unknown("not every item has been seen")
     ranked = sorted(sizes, key=lambda o: -sizes[o])
@@ -539,9 +568,10 @@ def order(ev: Evidence) -> AnswerReply:
     earlier = _footprints(ev, ev.views[:-1]) if len(ev.views) > 1 else None
     growth = max((sizes[o] - earlier[o] for o in ranked), default=0.0) if earlier else max(sizes.values())
     seen = [p for o in ranked if (p := ev.option(o)) is not None]
-    edge = max(ev.footprint(p) * 2 * float(np.sum(p.hi[:2] - p.lo[:2])) for p in seen)
     margin = min((sizes[a] - sizes[b] for a, b in itertools.pairwise(ranked)), default=math.inf)
-    conf = confidence(margin=margin, sigma=edge + growth, quality=min(ev.quality(p) for p in seen))
+    # the largest may be a lower bound, which cannot shrink below the rest: only the others' errors
+    sigma = max((errors[o] for o in ranked if o in whole), default=0.0) + growth
+    conf = confidence(margin=margin, sigma=sigma, quality=min(ev.quality(p) for p in seen))
     return AnswerReply(", ".join(ranked), conf, reasoning)
 
 
