@@ -31,7 +31,7 @@ from pw_ray.search.timing import Clock, TimedWorld, timed_agents
 from pw_ray.tasks.answers import score
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.tasks.references import load_reference_images
-from pw_ray.vlm.messages import Prompt, Reply
+from pw_ray.vlm.messages import Prompt, Reply, check_references
 from pw_ray.vlm.presets import preflight, resolve_provider
 from pw_ray.world.observation import Needs
 
@@ -307,6 +307,9 @@ class ParallelWorld:
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
         search = search or self.config.search
+        refs = load_reference_images(task)
+        if backend.vlm is not None:
+            check_references(task, refs, backend.provider)  # before any simulator work
         world = self._world(task, _needs(backend.agents.needs, search, method))
         # one ledger per solve: concurrent solves of the same task id keep separate accounts
         ledger = backend.vlm.account() if backend.vlm is not None else contextlib.nullcontext(None)
@@ -320,7 +323,6 @@ class ParallelWorld:
                 if progress is not None:
                     progress.ledger = spent
                 blind = task.without_answer()  # the search never holds the ground truth
-                refs = load_reference_images(task)
                 if method == "passive":
                     result = await passive(blind, timed, roles, self.config.active, images=images, references=refs)
                 elif method == "active":

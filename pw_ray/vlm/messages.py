@@ -5,12 +5,17 @@ from __future__ import annotations
 import base64
 import json
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pw_ray.config import ProviderConfig
-from pw_ray.errors import VLMRequestError, VLMResponseError
+from pw_ray.errors import TaskError, VLMRequestError, VLMResponseError
 from pw_ray.vlm.dialects import ANTHROPIC_MEDIA_TYPES, LIMITS, check_options, check_strict_schema
+
+if TYPE_CHECKING:
+    from pw_ray.tasks.records import TaskRecord
+    from pw_ray.world.observation import EncodedImage
 
 #: Rough image cost for estimates before the call (tokens per image at default detail).
 IMAGE_TOKENS = 800
@@ -78,6 +83,23 @@ def _b64(data: bytes) -> str:
     return base64.b64encode(data).decode()
 
 
+def _image_problem(data: bytes, mime: str, dialect: str, many: bool) -> str | None:
+    """Why ``dialect`` refuses this image on its own (media type, size, side), ``None`` when it
+    does not; ``many``: in a request of more images than the service's ``many_images``."""
+    limits = LIMITS[dialect]
+    if dialect == "anthropic" and mime not in ANTHROPIC_MEDIA_TYPES:
+        return f"is {mime}; Anthropic accepts {ANTHROPIC_MEDIA_TYPES}"
+    # Anthropic measures the base64 text, the others the file
+    size = len(_b64(data)) if dialect == "anthropic" else len(data)
+    if limits.max_image_bytes is not None and size > limits.max_image_bytes:
+        return f"is {size} bytes; {dialect} accepts {limits.max_image_bytes} per image"
+    side = max(image_size(data))
+    cap = limits.many_side_px if many else limits.max_side_px
+    if cap is not None and side > cap:
+        return f"is {side} px on a side; {dialect} accepts {cap} here"
+    return None
+
+
 def check_images(prompt: Prompt, cfg: ProviderConfig) -> None:
     """Refuse, before sending, a prompt whose images break the service's documented limits."""
     dialect = cfg.effective_dialect
@@ -86,30 +108,37 @@ def check_images(prompt: Prompt, cfg: ProviderConfig) -> None:
     where = f"provider {cfg.name!r}"
     if limits.max_images is not None and len(images) > limits.max_images:
         raise VLMRequestError(f"{where}: {len(images)} images in one request; {dialect} accepts {limits.max_images}")
-    total = 0
+    many = limits.many_images is not None and len(images) > limits.many_images
     for image in images:
-        if dialect == "anthropic" and image.mime not in ANTHROPIC_MEDIA_TYPES:
-            raise VLMRequestError(
-                f"{where}: image {image.label!r} is {image.mime}; Anthropic accepts {ANTHROPIC_MEDIA_TYPES}"
-            )
-        # Anthropic measures the base64 text, the others the file
-        size = len(_b64(image.data)) if dialect == "anthropic" else len(image.data)
-        if limits.max_image_bytes is not None and size > limits.max_image_bytes:
-            raise VLMRequestError(
-                f"{where}: image {image.label!r} is {size} bytes; {dialect} accepts {limits.max_image_bytes} per image"
-            )
-        total += len(image.data)
-        side = max(image_size(image.data))
-        many = limits.many_images is not None and len(images) > limits.many_images
-        cap = limits.many_side_px if many else limits.max_side_px
-        if cap is not None and side > cap:
-            raise VLMRequestError(
-                f"{where}: image {image.label!r} is {side} px on a side; {dialect} accepts {cap} here"
-            )
+        problem = _image_problem(image.data, image.mime, dialect, many)
+        if problem is not None:
+            raise VLMRequestError(f"{where}: image {image.label!r} {problem}")
+    total = sum(len(image.data) for image in images)
     if limits.max_total_bytes is not None and total > limits.max_total_bytes:
         raise VLMRequestError(
             f"{where}: {total} image bytes in one request; {dialect} accepts {limits.max_total_bytes}"
         )
+
+
+def check_references(task: TaskRecord, references: Sequence[EncodedImage], cfg: ProviderConfig) -> None:
+    """Refuse, before the question starts, a reference image the provider refuses on its own.
+
+    Every prompt carries the references, so such an image would fail the question's first model
+    call, after its first simulator work. Judged for the largest request the provider section
+    allows (``max_images_per_request``): Anthropic's smaller side limit for requests of many
+    images would otherwise fail the question only once its route grew.
+    """
+    dialect = cfg.effective_dialect
+    limits = LIMITS[dialect]
+    many = limits.many_images is not None and cfg.max_images_per_request > limits.many_images
+    names = task.mujoco.reference_images if task.mujoco is not None else ()
+    for index, (name, image) in enumerate(zip(names, references, strict=True)):
+        problem = _image_problem(image.data, image.media_type, dialect, many)
+        if problem is not None:
+            raise TaskError(
+                f"record {task.id}: metadata.mujoco.reference_images[{index}] {name!r} {problem} "
+                f"(provider {cfg.name!r}); store it smaller"
+            )
 
 
 def image_size(data: bytes) -> tuple[int, int]:

@@ -259,6 +259,41 @@ def test_reference_images_reach_the_model_as_stored(ray_cluster: object, tmp_pat
     assert len(urls) == 2 and urls[1].startswith("data:image/jpeg;base64,")  # then the start view
 
 
+@pytest.mark.ray
+def test_a_reference_image_the_provider_refuses_fails_its_question_before_any_work(
+    ray_cluster: object, tmp_path: Path
+) -> None:
+    """Anthropic refuses images over 8000 px on a side: the question fails at once, naming the
+    record and the file, with no request sent and no simulator opened."""
+    from PIL import Image as PILImage
+
+    from pw_ray.errors import TaskError
+
+    PILImage.new("RGB", (8001, 1)).save(tmp_path / "strip.png")
+    record = load_tasks("builtin:mini").by_id("occlusion-000").model_dump(mode="json")
+    record["metadata"]["mujoco"]["reference_images"] = ["strip.png"]
+    (tmp_path / "t.jsonl").write_text(json.dumps(record) + "\n")
+    task = load_tasks(tmp_path / "t.jsonl")[0]
+    with LoopbackServer(dialect="anthropic") as server:
+        provider = ProviderConfig(
+            name="claude-loop",
+            api="anthropic",
+            base_url=server.url,
+            api_key_env="PW_TEST_API_KEY",
+            verifier_model="v",
+            answer_model="a",
+        )
+        with ParallelWorld(agents="vlm", provider=provider, pool={"backend": "local"}) as pw:
+            pw._world = lambda *_: pytest.fail("a simulator was opened")  # type: ignore[method-assign]
+            with pytest.raises(
+                TaskError,
+                match=r"occlusion-000: metadata.mujoco.reference_images\[0\] 'strip.png' is "
+                "8001 px on a side; anthropic accepts 8000",
+            ):
+                pw.solve(task, method="passive")
+    assert server.arrivals == []
+
+
 def test_every_role_sees_the_reference_images_first() -> None:
     from pw_ray.agents.vlm import active_prompt, answer_prompt, verifier_prompt
     from pw_ray.world.observation import EncodedImage

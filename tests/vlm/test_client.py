@@ -294,6 +294,31 @@ def test_images_over_a_documented_limit_are_refused_before_sending() -> None:
         check_images(Prompt("s", (Image("x", PNG),) * 101), claude)
 
 
+def test_a_reference_image_the_provider_refuses_is_refused_naming_the_record_and_file() -> None:
+    from pw_ray import load_tasks
+    from pw_ray.errors import TaskError
+    from pw_ray.vlm.messages import check_references
+    from pw_ray.world.observation import EncodedImage
+
+    task = load_tasks("builtin:mini")[0]
+    metadata = {**task.metadata, "mujoco": {**task.metadata["mujoco"], "reference_images": ["a.png", "wide.png"]}}
+    task = task.model_copy(update={"metadata": metadata})
+    small, wide = (
+        EncodedImage(PNG, "image/png"),
+        EncodedImage(encode_png(np.zeros((1, 2100, 3), np.uint8)), "image/png"),
+    )
+    claude = ProviderConfig(api="anthropic", api_key_env="")
+    check_references(task, (small, wide), claude)  # 8000 px allowed: no request carries more than 16 images
+    many = claude.model_copy(update={"max_images_per_request": 21})
+    with pytest.raises(
+        TaskError,
+        match=rf"record {task.id}: metadata.mujoco.reference_images\[1\] 'wide.png' is "
+        "2100 px on a side; anthropic accepts 2000 here",
+    ):
+        check_references(task, (small, wide), many)  # a later step's 21-image request would refuse it
+    check_references(task, (small, wide), ProviderConfig(api_key_env=""))  # OpenAI has no side limit
+
+
 @pytest.mark.parametrize(
     ("cfg", "model", "message"),
     [
