@@ -59,6 +59,10 @@ class Percept:
     """Whether an image showed its silhouette with no edge cut, by the frame or by a nearer
     surface beside it: then every extent measured in that image is the object's own, not a
     lower bound."""
+    cover: float | None = None
+    """Where no image showed its top but a nearer surface cut it off there (a cabinet's roof): the
+    height of that surface's highest pixel beside the cut, up to which the hidden top may reach
+    (seen from above it, a line of sight past that pixel only descends). ``None`` otherwise."""
     top_sight: tuple[float, float, float] = (0.0, 0.0, -1.0)
     """Unit direction from the camera to the object's highest visible points, in the image that
     looked down on them most steeply (straight down: (0, 0, -1))."""
@@ -158,6 +162,7 @@ def _perceive(obs: Observation) -> dict[str, Percept]:
             pts = pts[np.linspace(0, len(pts) - 1, MAX_POINTS).astype(int)]
         colour = tuple(float(c) for c in obs.rgb[mask].mean(axis=0) / 255.0)
         distance = float(np.linalg.norm(pts.mean(axis=0) - np.asarray(obs.camera.pos))) if len(pts) else 1.0
+        cut, over = _cut(mask, depth, points[..., 2])
         out[name] = Percept(
             name,
             seen.category,
@@ -166,33 +171,52 @@ def _perceive(obs: Observation) -> dict[str, Percept]:
             pts,
             colour,  # type: ignore[arg-type]
             distance=distance,
-            top_seen=_top_seen(mask, cut := _cut(mask, depth), points),
+            top_seen=_top_seen(mask, cut, points),
             whole=not cut.any(),
+            cover=_cover(mask, cut, over, points),
             top_sight=_top_sight(pts, obs.camera.pos),
         )
     return out
 
 
-def _cut(mask: np.ndarray, depth: np.ndarray) -> np.ndarray:
+def _cut(mask: np.ndarray, depth: np.ndarray, height: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The object's pixels where its silhouette is cut: on the frame's edge, or beside (above,
-    below, left or right) a pixel of another surface nearer by more than a depth step."""
+    below, left or right) a pixel of another surface nearer by more than a depth step; and per
+    pixel, the world height of the highest such nearer neighbour (-inf where none)."""
     cut = np.zeros_like(mask)
+    over = np.full(mask.shape, -np.inf)
     for axis in (0, 1):
         for shift in (1, -1):  # rolled by +1, each pixel holds its upper (left) neighbour's values
             neighbour_mask, neighbour_depth = np.roll(mask, shift, axis), np.roll(depth, shift, axis)
-            cut |= mask & ~neighbour_mask & (neighbour_depth < depth - DEPTH_STEP)
+            here = mask & ~neighbour_mask & (neighbour_depth < depth - DEPTH_STEP)
+            cut |= here
+            over = np.where(here, np.maximum(over, np.roll(height, shift, axis)), over)
     # the frame's edges (where the roll wrapped round)
     for edge in (np.s_[0, :], np.s_[-1, :], np.s_[:, 0], np.s_[:, -1]):
         cut[edge] |= mask[edge]
-    return cut
+        over[edge] = np.where(mask[edge], -np.inf, over[edge])
+    return cut, over
+
+
+def _top_band(mask: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """The object's pixels within a depth step of its highest visible point."""
+    top = float(points[mask][:, 2].max())
+    return mask & (points[..., 2] >= top - DEPTH_STEP)
 
 
 def _top_seen(mask: np.ndarray, cut: np.ndarray, points: np.ndarray) -> bool:
     """Whether the object's silhouette is uncut (``cut``: from :func:`_cut`) near its highest
     visible point: neither the frame nor a nearer surface beside it there (a shelf above it, a
     wall in front) can hide more of it higher up."""
-    top = float(points[mask][:, 2].max())
-    return not bool(np.any(cut & (points[..., 2] >= top - DEPTH_STEP)))
+    return not bool(np.any(cut & _top_band(mask, points)))
+
+
+def _cover(mask: np.ndarray, cut: np.ndarray, over: np.ndarray, points: np.ndarray) -> float | None:
+    """The height of the highest nearer surface that cuts the object near its highest visible
+    point (``over``: from :func:`_cut`), ``None`` where none does."""
+    heights = over[cut & _top_band(mask, points)]
+    heights = heights[np.isfinite(heights)]
+    return float(heights.max()) if len(heights) else None
 
 
 def _top_sight(points: np.ndarray, camera: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -222,7 +246,8 @@ def merge(percepts: Iterable[Mapping[str, Percept]]) -> dict[str, Percept]:
             best.colour,
             views=sum(p.views for p in ps),
             distance=best.distance,
-            top_seen=any(p.top_seen for p in ps),
+            top_seen=(top_seen := any(p.top_seen for p in ps)),
+            cover=None if top_seen else max((p.cover for p in ps if p.cover is not None), default=None),
             whole=any(p.whole for p in ps),
             top_sight=max(ps, key=lambda p: p.top_elevation).top_sight,
         )

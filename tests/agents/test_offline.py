@@ -174,24 +174,32 @@ def test_verifier_ranks_an_untried_option_on_the_slope_first_for_a_sliding_quest
         assert OfflineVerifier().rank_sync(q, [*history, placed.view], [again, moved])[0] == "moved"
 
 
-def test_verifier_judges_each_candidate_against_its_own_route() -> None:
-    """A view its own route has already seen gains nothing, however new it is to the top route."""
+def test_verifier_ranks_a_route_by_everything_it_has_seen() -> None:
+    """A branch that has already seen more of the question's region outranks one that is still
+    seeing it for the first time: the score is the route's accumulated gain over one region
+    shared by every candidate, not the last view's gain alone (which is 0 for a view repeated)."""
+    from pw_ray.agents.offline.verifier import route_map, shared_region
+
     task = next(t for t in MINI if t.small_task == "Partial Occlusion")
     q = Question.from_task(task.without_answer())
     with Simulator.for_task(task, DEFAULT) as sim:
         root = sim.reset()
         move_up, turn_left = Action(Kind.MOVE_UP), Action(Kind.TURN_LEFT)
         up = sim.step(root.state, move_up)
-        left = sim.step(root.state, turn_left)
-        history = [View((), root.observation)]
-        seen_before = Candidate(
-            "revisit", View((move_up, LOOK), up.observation), (history[0], View((move_up,), up.observation))
-        )
-        fresh = Candidate("fresh", View((turn_left,), left.observation), tuple(history))
-        as_if_top = OfflineVerifier().rank_sync(q, history, [Candidate("revisit", seen_before.view), fresh])
-        own = OfflineVerifier().rank_sync(q, history, [seen_before, fresh])
-    assert as_if_top[0] == "revisit"  # against the top route alone it looks new
-    assert own[0] == "fresh"
+        up_left = sim.step(up.state, turn_left)
+        start, above = View((), root.observation), View((move_up,), up.observation)
+        further = View((move_up, turn_left), up_left.observation)
+        # the branch that went on looking (its last view repeats its parent's) ...
+        ahead = Candidate("ahead", View((move_up, turn_left, LOOK), up_left.observation), (start, above, further))
+        # ... and the branch whose candidate is the first look from above
+        behind = Candidate("behind", above, (start,))
+        history = [start]
+        box = shared_region(q, history, [ahead, behind])
+        assert box is not None
+        first, both = route_map(q, [start, above], box=box), route_map(q, [start, above, further], box=box)
+        assert first is not None and both is not None and both.coverage() > first.coverage()
+        order = OfflineVerifier().rank_sync(q, history, [behind, ahead])
+    assert order[0] == "ahead"
 
 
 def test_active_policy_uses_every_camera_action_and_predicts_gain() -> None:

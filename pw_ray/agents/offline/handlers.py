@@ -23,9 +23,8 @@ from pw_ray.agents.offline.scene import (
     Region,
     Surface,
     by_option,
-    find_phrase,
     mentioned,
-    names_of,
+    references,
     support_of,
     tokens,
     top_surface,
@@ -82,15 +81,7 @@ class Evidence:
 
     def references(self) -> list[Percept]:
         """Seen objects the question text names that no option names, in order of mention."""
-        text = tokens(self.question.text)
-        option_objects = {p.name for o in self.question.option_texts for p in by_option(self.seen, o)}
-        found = []
-        for p in self.seen.values():
-            if p.name in option_objects or not mentioned(p, text):
-                continue
-            first = min(i for n in names_of(p) for i in find_phrase(n, text) or [len(text)])
-            found.append((first, -len(p.display_name), p.name, p))
-        return [p for *_, p in sorted(found)]
+        return references(self.question, self.seen)
 
 
 def _unknown(why: str) -> AnswerReply:

@@ -55,6 +55,19 @@ def classify(question: Question) -> QuestionKind:
     return QuestionKind.IDENTIFY
 
 
+#: Kinds answered by measuring the objects the question names (sizes, gaps, positions): once all
+#: of them have been seen, nothing else that may stand unseen changes the answer. With how many
+#: of them the question's text names besides its options ("are A and B touching", "closer to R",
+#: "does X fit inside", "which is taller: A or B", "stack A, B and C").
+MEASURED_NAMES = {
+    QuestionKind.CONTACT: 2,
+    QuestionKind.DISTANCE: 1,
+    QuestionKind.CONTAINMENT: 1,
+    QuestionKind.HEIGHT: 0,
+    QuestionKind.ORDER: 0,
+}
+
+
 def needs_interaction(kind: QuestionKind) -> bool:
     """Kinds whose deciding evidence only an action on the objects shows."""
     return kind is QuestionKind.SLIDING

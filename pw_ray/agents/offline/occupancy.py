@@ -232,6 +232,13 @@ class OccupancyMap:
             changed &= value > 0
         return int(np.count_nonzero(changed & self.region[touched]))
 
+    def coverage(self, *, surfaces: bool = False) -> int:
+        """Voxels of the region observed so far; with ``surfaces``, those observed occupied."""
+        seen = self.observed & self.region
+        if surfaces:
+            seen &= self.logodds > 0
+        return int(np.count_nonzero(seen))
+
     def known(self) -> np.ndarray:
         """Dense (x, y, z) mask of observed voxels."""
         return self.observed.reshape(self.grid.shape)

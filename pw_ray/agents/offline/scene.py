@@ -19,7 +19,7 @@ import numpy as np
 
 from pw_ray.agents.base import Question, View
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
-from pw_ray.agents.offline.kinds import classify, needs_interaction
+from pw_ray.agents.offline.kinds import MEASURED_NAMES, QuestionKind, classify, needs_interaction
 from pw_ray.agents.perception import COLOUR_WORDS, Percept, focal_pixels, world_points
 from pw_ray.tasks.answers import normalize
 from pw_ray.world.observation import Observation
@@ -78,7 +78,23 @@ def by_option(seen: Mapping[str, Percept], option: str) -> list[Percept]:
     return exact or [p for p in seen.values() if mentioned(p, text)]
 
 
+def references(question: Question, seen: Mapping[str, Percept]) -> list[Percept]:
+    """Seen objects the question's text names that no option names, in order of mention."""
+    text = tokens(question.text)
+    option_objects = {p.name for o in question.option_texts for p in by_option(seen, o)}
+    found = []
+    for p in seen.values():
+        if p.name in option_objects or not mentioned(p, text):
+            continue
+        first = min(i for n in names_of(p) for i in find_phrase(n, text) or [len(text)])
+        found.append((first, -len(p.display_name), p.name, p))
+    return [p for *_, p in sorted(found)]
+
+
 # -- surfaces ---------------------------------------------------------------------------------
+
+#: An axis-aligned box: its low and high corners (metres).
+Box = tuple[np.ndarray, np.ndarray]
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,7 +208,7 @@ def top_surface(p: Percept, seen: Mapping[str, Percept], cal: Calibration = CALI
 
 def hideouts(
     s: Surface, route: Sequence[View], seen: Mapping[str, Percept], cal: Calibration = CALIBRATION
-) -> list[tuple[np.ndarray, np.ndarray]]:
+) -> list[Box]:
     """Where on an unregistered surface (a floor) something can stand unseen: the layer above it
     under the objects standing there and in their shadows, as boxes.
 
@@ -240,6 +256,34 @@ def _triple(a: np.ndarray) -> tuple[float, float, float]:
     return (float(a[0]), float(a[1]), float(a[2]))
 
 
+def subjects(question: Question, seen: Mapping[str, Percept], cal: Calibration = CALIBRATION) -> list[Percept] | None:
+    """The objects a measurement question is answered on (:data:`~.kinds.MEASURED_NAMES`), once
+    every one has been seen: the best seen for each option, then the objects its text names
+    besides (not a surface others stand on, the setting). ``None`` while one is unseen, and for
+    the other kinds."""
+    kind = classify(question)
+    wanted = MEASURED_NAMES.get(kind)
+    if wanted is None:
+        return None
+    options = [] if kind is QuestionKind.CONTACT else [by_option(seen, o) for o in question.option_texts]
+    if not all(options):
+        return None
+    named = [max(found, key=lambda p: p.pixels) for found in options]
+    refs = [p for p in references(question, seen) if top_surface(p, seen, cal) is None]
+    return [*named, *refs[:wanted]] if len(refs) >= wanted else None
+
+
+def extent(p: Percept, under: Surface | None, cal: Calibration = CALIBRATION) -> Box:
+    """Where an object's unseen parts can be: its seen box a voxel wider, down to ``under``, the
+    surface it stands on, and up to the surface that cut its top off (:attr:`Percept.cover`)."""
+    lo, hi = p.lo - cal.voxel, p.hi + cal.voxel
+    if under is not None:
+        lo[2] = min(lo[2], under.level - cal.voxel)
+    if p.cover is not None:
+        hi[2] = max(hi[2], p.cover + cal.voxel)
+    return lo, hi
+
+
 def region(
     question: Question, route: Sequence[View], seen: Mapping[str, Percept], cal: Calibration = CALIBRATION
 ) -> Region | None:
@@ -247,22 +291,32 @@ def region(
     further objects could stand unseen on the surfaces they stand on (one smallest-object height
     above each surface: whatever rests there, hidden or not, fills that layer). With nothing
     relevant seen yet, the objects and surfaces of everything seen. For a question only an
-    interaction answers, just the named objects and the layer above them."""
+    interaction answers, just the named objects and the layer above them. For a measurement,
+    once every object it is measured on has been seen, just where their unseen parts can be
+    (:func:`extent`; for a contact, also the space between the two): what else stands unseen on
+    the surfaces cannot change it."""
+    kind = classify(question)
     rel = relevant(question, seen) or dict(seen)
-    boxes: list[tuple[np.ndarray, np.ndarray]] = []
+    boxes: list[Box] = []
     layer = cal.smallest_object
-    if needs_interaction(classify(question)):
+    measured = subjects(question, seen, cal)
+    if needs_interaction(kind):
         # what objects do is the evidence, not what might be hidden on a surface: the region is
         # the named objects and the layer just above them, where a moved one comes to rest
         for p in rel.values():
             boxes.append((p.lo - cal.voxel, p.hi + np.array([cal.voxel, cal.voxel, layer])))
         rel = {}
+    elif measured is not None:
+        boxes = [extent(p, support_of(p, route, seen, cal), cal) for p in measured]
+        if kind is QuestionKind.CONTACT:
+            boxes.append((np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)))
+        rel = {}
     for p in rel.values():
         top = top_surface(p, seen, cal)
         surfaces = [top] if top is not None else []
         if top is None:
-            boxes.append((p.lo - cal.voxel, p.hi + cal.voxel))
             under = support_of(p, route, seen, cal)
+            boxes.append(extent(p, under, cal))
             if under is not None:
                 surfaces.append(under)
         for s in surfaces:

@@ -6,13 +6,23 @@ question's region; the candidate's gain is the number of voxels its image change
 answers, only the voxels left occupied: more of the objects, not of the empty space around
 them) plus, when it was seen from the parent's own pose, the voxels where the world itself
 changed into something the map does not hold (a physical action took an object away or put it
-somewhere new). Ties keep the candidates' order.
+somewhere new).
+
+Candidates are ranked by their route's accumulated gain: the voxels of the region their route
+has observed, plus their own gain. This is how the receding-horizon next-best-view planner
+scores the branches of its tree (Bircher et al. 2016: a node's gain is its parent's plus its
+own view's; every candidate of one step is one action deep, so their path costs are equal and
+the distance discount drops out). Ranked by their own gain alone, a branch that had already
+seen the evidence would lose, step after step, to any branch still finding it, and with it
+the top route the answer is given over. So that routes compare, every candidate of one ranking
+is counted over the same region: where the evidence can be, from everything the routes on
+offer have shown. Ties keep the candidates' order.
 
 For a question only an interaction answers (what slides), the views of the region tell nothing
 about the answer (friction does not show in geometry) until an option has been tried: a
 candidate that puts an option on the slope that its route has not yet tried shows the one
 outcome that answers (with two options, either outcome does), so such candidates rank first,
-by their gain among themselves. The Active policy tries the slope by the same rule.
+and by the same count among themselves. The Active policy tries the slope by the same rule.
 """
 
 from __future__ import annotations
@@ -26,22 +36,35 @@ from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.kinds import classify, needs_interaction
 from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
-from pw_ray.agents.offline.scene import by_option, region
+from pw_ray.agents.offline.scene import Region, by_option, region
 from pw_ray.agents.perception import merge, perceive
 from pw_ray.world.actions import Kind
 from pw_ray.world.observation import Observation
 
 
-def route_map(question: Question, route: Sequence[View], cal: Calibration = CALIBRATION) -> OccupancyMap | None:
-    """The occupancy map of the question's region as ``route`` has seen it (``None``: no region yet)."""
-    seen = merge(perceive(v.observation) for v in route)
-    box = region(question, route, seen, cal)
+def route_map(
+    question: Question, route: Sequence[View], cal: Calibration = CALIBRATION, box: Region | None = None
+) -> OccupancyMap | None:
+    """The occupancy map of the question's region as ``route`` has seen it (``None``: no region
+    yet). ``box``: count over this region instead of the one ``route`` shows."""
     if box is None:
-        return None
+        box = region(question, route, merge(perceive(v.observation) for v in route), cal)
+        if box is None:
+            return None
     occupancy = OccupancyMap(Grid.of(box, cal.voxel), box)
     for view in route:
         occupancy.integrate(scan(view.observation, occupancy.grid, cal))
     return occupancy
+
+
+def shared_region(
+    question: Question, history: Sequence[View], candidates: Sequence[Candidate], cal: Calibration = CALIBRATION
+) -> Region | None:
+    """The question's region from every view on offer: the history, each candidate's route and
+    each candidate's own view (each image once)."""
+    views = {id(v.observation): v for v in [*history, *(v for c in candidates for v in (*c.route, c.view))]}
+    everything = list(views.values())
+    return region(question, everything, merge(perceive(v.observation) for v in everything), cal)
 
 
 def _new_trial(question: Question, route: Sequence[View], view: View) -> bool:
@@ -87,24 +110,28 @@ class OfflineVerifier:
         return await measure(self.rank_sync, question, history, candidates)
 
     def rank_sync(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
-        maps: dict[tuple[int, ...], OccupancyMap | None] = {}
+        cal = self.calibration
+        box = shared_region(question, history, candidates, cal)
+        maps: dict[tuple[int, ...], OccupancyMap] = {}
         # where only what objects do answers the question, empty space seen is no evidence
         interaction = needs_interaction(classify(question))
         scored = []
         for index, cand in enumerate(candidates):
             route = list(cand.route) or list(history)
-            key = tuple(id(v.observation) for v in route)
-            if key not in maps:
-                maps[key] = route_map(question, route, self.calibration)
-            occupancy = maps[key]
-            if occupancy is None:  # nothing seen yet to define a region: any region is new
-                occupancy = route_map(question, [*route, cand.view], self.calibration)
-                gain = 0 if occupancy is None else int(((occupancy.state != 0) & occupancy.region).sum())
-            else:
-                now = scan(cand.view.observation, occupancy.grid, self.calibration)
-                gain = occupancy.gain(now, surfaces=interaction) + _changed(
-                    route, cand.view.observation, occupancy, self.calibration
+            score = 0
+            if box is not None:  # nothing seen anywhere yet: no candidate shows more than another
+                key = tuple(id(v.observation) for v in route)
+                if key not in maps:
+                    occupancy = route_map(question, route, cal, box)
+                    assert occupancy is not None  # a map over a given region
+                    maps[key] = occupancy
+                occupancy = maps[key]
+                now = scan(cand.view.observation, occupancy.grid, cal)
+                score = (
+                    occupancy.coverage(surfaces=interaction)
+                    + occupancy.gain(now, surfaces=interaction)
+                    + _changed(route, cand.view.observation, occupancy, cal)
                 )
             trial = interaction and _new_trial(question, route, cand.view)
-            scored.append((not trial, -gain, index, cand.id))
+            scored.append((not trial, -score, index, cand.id))
         return [cid for *_, cid in sorted(scored)]
