@@ -34,9 +34,9 @@ import numpy as np
 from pw_ray.agents.base import Candidate, Question, View
 from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
-from pw_ray.agents.offline.kinds import classify, needs_interaction
+from pw_ray.agents.offline.kinds import MEASURED_NAMES, classify, needs_interaction
 from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
-from pw_ray.agents.offline.scene import Region, by_option, region
+from pw_ray.agents.offline.scene import Region, by_option, region, subjects
 from pw_ray.agents.perception import merge, perceive
 from pw_ray.world.actions import Kind
 from pw_ray.world.observation import Observation
@@ -114,7 +114,8 @@ class OfflineVerifier:
         box = shared_region(question, history, candidates, cal)
         maps: dict[tuple[int, ...], OccupancyMap] = {}
         # where only what objects do answers the question, empty space seen is no evidence
-        interaction = needs_interaction(classify(question))
+        kind = classify(question)
+        interaction, measurement = needs_interaction(kind), kind in MEASURED_NAMES
         scored = []
         for index, cand in enumerate(candidates):
             route = list(cand.route) or list(history)
@@ -133,5 +134,10 @@ class OfflineVerifier:
                     + _changed(route, cand.view.observation, occupancy, cal)
                 )
             trial = interaction and _new_trial(question, route, cand.view)
-            scored.append((not trial, -score, index, cand.id))
+            # a measurement is answered only once every object it names has been seen
+            lacking = (
+                measurement
+                and subjects(question, merge(perceive(v.observation) for v in [*route, cand.view]), cal) is None
+            )
+            scored.append((not trial, lacking, -score, index, cand.id))
         return [cid for *_, cid in sorted(scored)]
