@@ -68,6 +68,14 @@ def question(text: str, options: Sequence[str], answer_type: str = "choice") -> 
     return Question(id="unit", text=text, options=list(options), answer_type=answer_type, category="", subcategory="")
 
 
+#: Two columns and the height question about them (the region's and the verifier's tests).
+COLUMNS: list[dict[str, Any]] = [
+    {"name": "short", "category": "column", "display_name": "red column"},
+    {"name": "tall", "category": "column", "display_name": "blue column"},
+    {"name": "table", "category": "table"},
+]
+TALLER = question("Which is taller: the red column or the blue column?", ["red column", "blue column"])
+
 FRONT = CameraPose.looking_at((-0.7, 0.0, 1.1), (0.1, 0.0, TOP))
 SIDE = CameraPose.looking_at((0.1, -0.7, 0.95), (0.1, 0.0, TOP + 0.03))
 ABOVE = CameraPose.looking_at((-0.25, 0.0, 1.5), (0.15, 0.0, TOP))
@@ -75,11 +83,13 @@ ABOVE = CameraPose.looking_at((-0.25, 0.0, 1.5), (0.15, 0.0, TOP))
 __all__ = [
     "ABOVE",
     "BLUE",
+    "COLUMNS",
     "DEFAULT",
     "FRONT",
     "GREEN",
     "RED",
     "SIDE",
+    "TALLER",
     "TOP",
     "YELLOW",
     "body",

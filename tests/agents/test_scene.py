@@ -6,14 +6,7 @@ import numpy as np
 
 from pw_ray.agents.offline.scene import Region, region, subjects
 from pw_ray.agents.perception import Percept, merge, perceive
-from tests.agents.scenes import BLUE, FRONT, RED, TOP, body, question, screen, views
-
-REGISTRY = [
-    {"name": "short", "category": "column", "display_name": "red column"},
-    {"name": "tall", "category": "column", "display_name": "blue column"},
-    {"name": "table", "category": "table"},
-]
-TALLER = question("Which is taller: the red column or the blue column?", ["red column", "blue column"])
+from tests.agents.scenes import BLUE, COLUMNS, FRONT, RED, TALLER, TOP, body, screen, views
 
 
 def _region_of(world: str, registry: list[dict[str, object]]) -> tuple[dict[str, Percept], Region | None]:
@@ -24,7 +17,7 @@ def _region_of(world: str, registry: list[dict[str, object]]) -> tuple[dict[str,
 
 def test_a_measurement_with_every_named_object_seen_counts_only_where_they_can_be() -> None:
     world = body("short", (0.02, 0.02, 0.04), RED, 0.0, -0.15) + body("tall", (0.02, 0.02, 0.065), BLUE, 0.0, 0.15)
-    seen, box = _region_of(world, REGISTRY)
+    seen, box = _region_of(world, COLUMNS)
     measured = subjects(TALLER, seen)
     assert measured is not None and [p.name for p in measured] == ["short", "tall"]
     assert box is not None and len(box.parts) == 2  # the two columns, not the table's top
@@ -38,7 +31,7 @@ def test_a_measurement_with_an_option_unseen_searches_the_surfaces() -> None:
     # layer is part of the region
     world = screen(0.15, height=0.14) + body("short", (0.02, 0.02, 0.04), RED, 0.3, 0.0)
     world += body("tall", (0.02, 0.02, 0.065), BLUE, 0.0, 0.25)
-    seen, box = _region_of(world, [*REGISTRY, {"name": "screen", "category": "screen"}])
+    seen, box = _region_of(world, [*COLUMNS, {"name": "screen", "category": "screen"}])
     assert "short" not in seen and subjects(TALLER, seen) is None
     assert box is not None and box.hi[0] - box.lo[0] > 0.5  # the table, not just the blue column
 
@@ -51,7 +44,7 @@ def test_a_top_cut_off_by_a_shelf_leaves_the_space_up_to_the_shelf_in_the_region
     )
     world = shelf + body("tall", (0.025, 0.025, 0.05), BLUE, -0.1, 0.0)
     world += body("short", (0.02, 0.02, 0.045), RED, -0.1, 0.25)
-    seen, box = _region_of(world, [*REGISTRY, {"name": "shelf", "category": "shelf"}])
+    seen, box = _region_of(world, [*COLUMNS, {"name": "shelf", "category": "shelf"}])
     tall = seen["tall"]
     assert not tall.top_seen and tall.hi[2] < TOP + 0.09  # only part of it was seen
     assert tall.cover is not None and TOP + 0.1 <= tall.cover <= TOP + 0.12  # the shelf's height

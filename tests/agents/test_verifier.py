@@ -8,15 +8,9 @@ from pw_ray.agents.offline.scene import subjects
 from pw_ray.agents.offline.verifier import route_map, shared_region
 from pw_ray.agents.perception import merge, perceive
 from pw_ray.world import CameraPose
-from tests.agents.scenes import ABOVE, BLUE, FRONT, RED, TOP, body, question, screen, views
+from tests.agents.scenes import ABOVE, BLUE, COLUMNS, FRONT, RED, TALLER, TOP, body, screen, views
 
-REGISTRY = [
-    {"name": "short", "category": "column", "display_name": "red column"},
-    {"name": "tall", "category": "column", "display_name": "blue column"},
-    {"name": "table", "category": "table"},
-    {"name": "screen", "category": "screen"},
-]
-TALLER = question("Which is taller: the red column or the blue column?", ["red column", "blue column"])
+REGISTRY = [*COLUMNS, {"name": "screen", "category": "screen"}]
 
 
 def test_a_measurement_route_that_has_seen_every_named_object_ranks_first() -> None:
