@@ -16,7 +16,9 @@ the distance discount drops out). Ranked by their own gain alone, a branch that 
 seen the evidence would lose, step after step, to any branch still finding it, and with it
 the top route the answer is given over. So that routes compare, every candidate of one ranking
 is counted over the same region: where the evidence can be, from everything the routes on
-offer have shown. Ties keep the candidates' order.
+offer have shown. For a measurement (``kinds.MEASURED_NAMES``), a route that has not seen every
+object the question names cannot be answered at all, so the routes that have rank first. Ties
+keep the candidates' order.
 
 For a question only an interaction answers (what slides), the views of the region tell nothing
 about the answer (friction does not show in geometry) until an option has been tried: a
