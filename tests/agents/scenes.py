@@ -80,31 +80,10 @@ FRONT = CameraPose.looking_at((-0.7, 0.0, 1.1), (0.1, 0.0, TOP))
 SIDE = CameraPose.looking_at((0.1, -0.7, 0.95), (0.1, 0.0, TOP + 0.03))
 ABOVE = CameraPose.looking_at((-0.25, 0.0, 1.5), (0.15, 0.0, TOP))
 
-#: Four red cubes, one of them behind a screen, and a blue one; the count question about them.
-COUNT_Q = question("How many red cubes are on the table?", [str(n) for n in range(1, 7)], "count")
-
-
-def count_world() -> tuple[str, list[dict[str, object]]]:
-    """The scene of :data:`COUNT_Q` and its registry."""
-    spots = [(-0.3, -0.2), (-0.25, 0.2), (0.0, 0.05), (0.32, 0.05)]
-    world = screen(0.2, half_width=0.15)
-    registry: list[dict[str, object]] = [
-        {"name": "screen", "category": "screen"},
-        {"name": "table", "category": "table"},
-    ]
-    for i, (x, y) in enumerate(spots):
-        world += body(f"cube_{i}", (0.025, 0.025, 0.025), RED, x, y)
-        registry.append({"name": f"cube_{i}", "category": "red cube", "graspable": True})
-    world += body("other", (0.025, 0.025, 0.025), BLUE, -0.1, -0.3)
-    registry.append({"name": "other", "category": "blue cube", "graspable": True})
-    return world, registry
-
-
 __all__ = [
     "ABOVE",
     "BLUE",
     "COLUMNS",
-    "COUNT_Q",
     "DEFAULT",
     "FRONT",
     "GREEN",
@@ -114,7 +93,6 @@ __all__ = [
     "TOP",
     "YELLOW",
     "body",
-    "count_world",
     "open_box",
     "question",
     "screen",

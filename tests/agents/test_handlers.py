@@ -14,7 +14,6 @@ from pw_ray.world import CameraPose
 from tests.agents.scenes import (
     ABOVE,
     BLUE,
-    COUNT_Q,
     FRONT,
     GREEN,
     RED,
@@ -22,7 +21,6 @@ from tests.agents.scenes import (
     TOP,
     YELLOW,
     body,
-    count_world,
     open_box,
     question,
     screen,
@@ -273,16 +271,33 @@ def test_sliding_is_read_from_where_a_tried_block_ended() -> None:
 
 # -- counting ----------------------------------------------------------------------------------------
 
+COUNT_Q = question("How many red cubes are on the table?", [str(n) for n in range(1, 7)], "count")
+
+
+def _count_world() -> tuple[str, list[dict[str, object]]]:
+    spots = [(-0.3, -0.2), (-0.25, 0.2), (0.0, 0.05), (0.32, 0.05)]
+    world = screen(0.2, half_width=0.15)
+    registry: list[dict[str, object]] = [
+        {"name": "screen", "category": "screen"},
+        {"name": "table", "category": "table"},
+    ]
+    for i, (x, y) in enumerate(spots):
+        world += body(f"cube_{i}", (0.025, 0.025, 0.025), RED, x, y)
+        registry.append({"name": f"cube_{i}", "category": "red cube", "graspable": True})
+    world += body("other", (0.025, 0.025, 0.025), BLUE, -0.1, -0.3)
+    registry.append({"name": "other", "category": "blue cube", "graspable": True})
+    return world, registry
+
 
 def test_count_is_not_trusted_while_a_patch_of_the_table_is_unseen() -> None:
-    world, registry = count_world()
+    world, registry = _count_world()
     reply = ANSWER.answer_sync(COUNT_Q, views(world, registry, [FRONT]))
     assert reply.answer == "3", reply.reasoning  # the fourth is behind the screen
     assert reply.confidence < 0.8, reply.reasoning
 
 
 def test_count_is_trusted_once_the_whole_surface_is_observed() -> None:
-    world, registry = count_world()
+    world, registry = _count_world()
     behind = CameraPose.looking_at((0.75, 0.0, 1.1), (0.0, 0.0, TOP))
     reply = ANSWER.answer_sync(COUNT_Q, views(world, registry, [FRONT, OVERHEAD, behind]))
     assert reply.answer == "4", reply.reasoning

@@ -3,26 +3,12 @@
 from __future__ import annotations
 
 from pw_ray.agents import Candidate, OfflineVerifier
-from pw_ray.agents.offline.handlers import count_scope, largest_hole
 from pw_ray.agents.offline.occupancy import scan
 from pw_ray.agents.offline.scene import subjects
 from pw_ray.agents.offline.verifier import route_map, shared_region
 from pw_ray.agents.perception import merge, perceive
 from pw_ray.world import CameraPose
-from tests.agents.scenes import (
-    ABOVE,
-    BLUE,
-    COLUMNS,
-    COUNT_Q,
-    FRONT,
-    RED,
-    TALLER,
-    TOP,
-    body,
-    count_world,
-    screen,
-    views,
-)
+from tests.agents.scenes import ABOVE, BLUE, COLUMNS, FRONT, RED, TALLER, TOP, body, screen, views
 
 REGISTRY = [*COLUMNS, {"name": "screen", "category": "screen"}]
 
@@ -50,30 +36,3 @@ def test_a_measurement_route_that_has_seen_every_named_object_ranks_first() -> N
     assert scores["circling"] > scores["looking over"]  # by accumulated gain alone it would lead
     assert complete == {"circling": False, "looking over": True}
     assert OfflineVerifier().rank_sync(TALLER, [start], candidates)[0] == "looking over"
-
-
-def test_a_count_route_that_left_no_patch_wide_enough_to_hide_one_more_ranks_first() -> None:
-    """A branch that looked round the front of the table from three poses has observed more of
-    the region than one that looked behind the screen once, but only the second has seen where
-    a fourth red cube could be, so only its count can be trusted."""
-    world, registry = count_world()
-    front = [CameraPose.looking_at(pos, (-0.1, 0.0, TOP)) for pos in ((-0.6, 0.6, 1.1), (-0.6, -0.6, 1.1))]
-    near = CameraPose.looking_at((-0.4, 0.0, 1.3), (-0.1, 0.0, TOP))
-    behind = CameraPose.looking_at((0.75, 0.0, 1.1), (0.0, 0.0, TOP))
-    start, first, second, third, back = views(world, registry, [FRONT, *front, near, behind])
-    circling = Candidate("circling", third, (start, first, second))
-    looking_behind = Candidate("looking behind", back, (start,))
-    candidates = [circling, looking_behind]
-    box = shared_region(COUNT_Q, [start], candidates)
-    scores, holes = {}, {}
-    for cand in candidates:
-        occupancy = route_map(COUNT_Q, list(cand.route), box=box)
-        assert occupancy is not None
-        scores[cand.id] = occupancy.coverage() + occupancy.gain(scan(cand.view.observation, occupancy.grid))
-        route = [*cand.route, cand.view]
-        scope = count_scope(COUNT_Q, route, merge(perceive(v.observation) for v in route))
-        assert scope is not None
-        holes[cand.id] = max(largest_hole(s, scope.height, route) for s in scope.surfaces)
-    assert scores["circling"] > scores["looking behind"]  # by accumulated gain alone it would lead
-    assert holes["circling"] > holes["looking behind"], holes
-    assert OfflineVerifier().rank_sync(COUNT_Q, [start], candidates)[0] == "looking behind"

@@ -221,18 +221,15 @@ def largest_square(mask: np.ndarray) -> int:
     return best
 
 
-def hole_grid(surface: Surface, height: float, cal: Calibration = CALIBRATION) -> OccupancyMap:
-    """An empty occupancy map of the layer of ``surface`` where an object up to ``height`` tall
-    could stand (from a voxel under the surface, so that the surface itself is in it)."""
+def largest_hole(surface: Surface, height: float, route: Sequence[View], cal: Calibration = CALIBRATION) -> float:
+    """Width (m) of the widest square patch of ``surface`` where an object up to ``height`` tall
+    could stand unseen: neither the surface nor the layer just above it has been observed
+    there, and nothing was seen standing there up to that height."""
     region = Region((*surface.lo, surface.level - cal.voxel), (*surface.hi, surface.level + height))
-    return OccupancyMap(Grid.of(region, cal.voxel))
-
-
-def hole_width(occupancy: OccupancyMap, surface: Surface, cal: Calibration = CALIBRATION) -> float:
-    """Width (m) of the widest square patch of ``surface`` in a :func:`hole_grid` map where an
-    object could stand unseen: neither the surface nor the layer just above it has been observed
-    there, and nothing was seen standing there up to the layer's top."""
-    grid = occupancy.grid
+    grid = Grid.of(region, cal.voxel)
+    occupancy = OccupancyMap(grid)
+    for view in route:
+        occupancy.integrate(scan(view.observation, grid, cal))
     known, occupied = occupancy.known(), occupancy.occupied()
     base = math.floor(surface.level / cal.voxel) - grid.lo[2]
     base = min(max(base, 0), grid.shape[2] - 1)
@@ -240,66 +237,29 @@ def hole_width(occupancy: OccupancyMap, surface: Surface, cal: Calibration = CAL
     return largest_square(~observed) * cal.voxel
 
 
-def largest_hole(surface: Surface, height: float, route: Sequence[View], cal: Calibration = CALIBRATION) -> float:
-    """:func:`hole_width` of ``surface`` as ``route`` has seen it."""
-    occupancy = hole_grid(surface, height, cal)
-    for view in route:
-        occupancy.integrate(scan(view.observation, occupancy.grid, cal))
-    return hole_width(occupancy, surface, cal)
-
-
-@dataclass(frozen=True)
-class CountScope:
-    """What a count is over: the seen objects its phrase matches, and the surfaces where more of
-    them could stand unseen (those the counted stand on, and any the question names)."""
-
-    counted: list[Percept]
-    surfaces: list[Surface]
-
-    @property
-    def width(self) -> float:
-        """The narrowest counted object's width: a patch this wide could hide one more."""
-        return min(float(np.min(p.hi[:2] - p.lo[:2])) for p in self.counted)
-
-    @property
-    def height(self) -> float:
-        return max(float(p.hi[2] - p.lo[2]) for p in self.counted)
-
-
-def count_scope(
-    question: Question, route: Sequence[View], seen: Mapping[str, Percept], cal: Calibration = CALIBRATION
-) -> CountScope | None:
-    """The :class:`CountScope` of a count question as ``route`` shows it; ``None`` while no
-    object its phrase matches has been seen."""
-    phrase = _count_phrase(question.text)
-    counted = [p for p in seen.values() if phrase and mentioned(p, phrase)]
-    if not counted:
-        return None
-    surfaces: dict[tuple[str, int], Surface] = {}
-    for p in counted:
-        s = support_of(p, route, seen, cal)
-        if s is not None:
-            surfaces.setdefault((s.name, round(s.level / cal.voxel)), s)
-    # a surface the question names ("on the table") is searched too
-    text = tokens(question.text)
-    for p in seen.values():
-        if p not in counted and mentioned(p, text):
-            s = top_surface(p, seen, cal)
-            if s is not None:
-                surfaces.setdefault((s.name, round(s.level / cal.voxel)), s)
-    return CountScope(counted, list(surfaces.values()))
-
-
 def count(ev: Evidence) -> AnswerReply:
     """Distinct objects matching the counted phrase; trusted once no unobserved patch of the
     surfaces they stand on is wide enough to hide one more of them."""
-    scope = count_scope(ev.question, ev.route, ev.seen, ev.cal)
-    if scope is None:
-        phrase = _count_phrase(ev.question.text)
+    phrase = _count_phrase(ev.question.text)
+    counted = [p for p in ev.seen.values() if phrase and mentioned(p, phrase)]
+    if not counted:
         return _unknown(f"no {' '.join(phrase) or 'matching object'} seen yet")
-    width = scope.width
-    hole = max((largest_hole(s, scope.height, ev.route, ev.cal) for s in scope.surfaces), default=math.inf)
-    answer = str(len(scope.counted))
+    surfaces: dict[tuple[str, int], Surface] = {}
+    for p in counted:
+        s = support_of(p, ev.route, ev.seen, ev.cal)
+        if s is not None:
+            surfaces.setdefault((s.name, round(s.level / ev.cal.voxel)), s)
+    # a surface the question names ("on the table") is searched too
+    text = tokens(ev.question.text)
+    for p in ev.seen.values():
+        if p not in counted and mentioned(p, text):
+            s = top_surface(p, ev.seen, ev.cal)
+            if s is not None:
+                surfaces.setdefault((s.name, round(s.level / ev.cal.voxel)), s)
+    width = min(float(np.min(p.hi[:2] - p.lo[:2])) for p in counted)
+    height = max(float(p.hi[2] - p.lo[2]) for p in counted)
+    hole = max((largest_hole(s, height, ev.route, ev.cal) for s in surfaces.values()), default=math.inf)
+    answer = str(len(counted))
     if math.isinf(hole):
         return AnswerReply(answer, 0.5, f"{answer} seen; the surface they stand on was not found")
     # a run of cells measures a width to +-half a cell at each end (uniform): sigma = voxel / sqrt 6

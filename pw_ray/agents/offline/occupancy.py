@@ -17,7 +17,6 @@ unobserved-voxel count, which treats unknown space as see-through).
 
 from __future__ import annotations
 
-import copy
 import math
 import weakref
 from dataclasses import dataclass
@@ -221,13 +220,6 @@ class OccupancyMap:
         touched, value = self._updated(s)
         self.logodds[touched] = value
         self.observed[touched] = True
-
-    def with_image(self, s: Scan) -> OccupancyMap:
-        """A copy of this map with one more image added; this one is left as it was."""
-        out = copy.copy(self)
-        out.logodds, out.observed = self.logodds.copy(), self.observed.copy()
-        out.integrate(s)
-        return out
 
     def gain(self, s: Scan, *, surfaces: bool = False) -> int:
         """Voxels of the region whose state ``s`` would change: newly observed, or turned

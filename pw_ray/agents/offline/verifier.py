@@ -36,8 +36,7 @@ import numpy as np
 from pw_ray.agents.base import Candidate, Question, View
 from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
-from pw_ray.agents.offline.handlers import CountScope, count_scope, hole_grid, hole_width
-from pw_ray.agents.offline.kinds import MEASURED_NAMES, QuestionKind, classify, needs_interaction
+from pw_ray.agents.offline.kinds import MEASURED_NAMES, classify, needs_interaction
 from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
 from pw_ray.agents.offline.scene import Region, by_option, region, subjects
 from pw_ray.agents.perception import merge, perceive
@@ -60,48 +59,14 @@ def route_map(
     return occupancy
 
 
-def _on_offer(history: Sequence[View], candidates: Sequence[Candidate]) -> list[View]:
-    """Every view on offer: the history, each candidate's route and each candidate's own view
-    (each image once)."""
-    views = {id(v.observation): v for v in [*history, *(v for c in candidates for v in (*c.route, c.view))]}
-    return list(views.values())
-
-
 def shared_region(
     question: Question, history: Sequence[View], candidates: Sequence[Candidate], cal: Calibration = CALIBRATION
 ) -> Region | None:
-    """The question's region from every view on offer."""
-    everything = _on_offer(history, candidates)
+    """The question's region from every view on offer: the history, each candidate's route and
+    each candidate's own view (each image once)."""
+    views = {id(v.observation): v for v in [*history, *(v for c in candidates for v in (*c.route, c.view))]}
+    everything = list(views.values())
     return region(question, everything, merge(perceive(v.observation) for v in everything), cal)
-
-
-class _Room:
-    """For a count: the widest patch where one more counted object could stand unseen, per
-    candidate, over the surfaces every view on offer shows things stand on (so that a route
-    which has found a surface is not worse off than one that never saw it)."""
-
-    def __init__(self, scope: CountScope, cal: Calibration) -> None:
-        self.scope, self.cal = scope, cal
-        self.maps: dict[tuple[int, ...], list[OccupancyMap]] = {}
-
-    def __call__(self, route: Sequence[View], view: View) -> float:
-        """The patch's width once ``view`` extends ``route``; 0 when no patch could hide one."""
-        scope, cal = self.scope, self.cal
-        key = tuple(id(v.observation) for v in route)
-        if key not in self.maps:
-            maps = [hole_grid(s, scope.height, cal) for s in scope.surfaces]
-            for occupancy in maps:
-                for seen in route:
-                    occupancy.integrate(scan(seen.observation, occupancy.grid, cal))
-            self.maps[key] = maps
-        widest = max(
-            (
-                hole_width(m.with_image(scan(view.observation, m.grid, cal)), s, cal)
-                for m, s in zip(self.maps[key], scope.surfaces, strict=True)
-            ),
-            default=0.0,
-        )
-        return widest if widest >= scope.width else 0.0
 
 
 def _new_trial(question: Question, route: Sequence[View], view: View) -> bool:
@@ -148,15 +113,11 @@ class OfflineVerifier:
 
     def rank_sync(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
         cal = self.calibration
-        everything = _on_offer(history, candidates)
-        seen_anywhere = merge(perceive(v.observation) for v in everything)
-        box = region(question, everything, seen_anywhere, cal)
+        box = shared_region(question, history, candidates, cal)
         maps: dict[tuple[int, ...], OccupancyMap] = {}
         # where only what objects do answers the question, empty space seen is no evidence
         kind = classify(question)
         interaction, measurement = needs_interaction(kind), kind in MEASURED_NAMES
-        scope = count_scope(question, everything, seen_anywhere, cal) if kind is QuestionKind.COUNT else None
-        room = _Room(scope, cal) if scope is not None else None
         scored = []
         for index, cand in enumerate(candidates):
             route = list(cand.route) or list(history)
@@ -180,8 +141,5 @@ class OfflineVerifier:
                 measurement
                 and subjects(question, merge(perceive(v.observation) for v in [*route, cand.view]), cal) is None
             )
-            # a count is trusted only once no patch could hide one more: the narrower the widest
-            # such patch, the less the route can have missed
-            hideout = room(route, cand.view) if room is not None else 0.0
-            scored.append((not trial, lacking, hideout, -score, index, cand.id))
+            scored.append((not trial, lacking, -score, index, cand.id))
         return [cid for *_, cid in sorted(scored)]
