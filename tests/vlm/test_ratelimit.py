@@ -145,15 +145,16 @@ def test_a_429_pauses_every_worker(ray_cluster: object) -> None:
         pool = VLMWorkerPool(cfg, ["m1"], 3)
         workers = pool.handles
         ray.get([w.complete.remote(Prompt("s", ("warm",)), "m1") for w in workers], timeout=30)
-        server.script(Scripted(429, {"error": {"message": "slow down"}}, {"retry-after-ms": "800"}))
+        server.script(Scripted(429, {"error": {"message": "slow down"}}, {"retry-after-ms": "2000"}))
         start = len(server.arrivals)
         refs = [w.complete.remote(Prompt("s", ("go",)), "m1") for w in workers for _ in range(5)]
         ray.get(refs, timeout=60)
         later = server.arrivals[start:]
         t429 = later[0].time
-        # requests already granted when the 429 came back may land within a few ms; after that,
-        # nobody sends until the delay has passed
-        early = [a.time - t429 for a in later[1:] if 0.1 < a.time - t429 < 0.8]
+        # requests granted before the pause reached the limiter may still land after the 429 (by
+        # up to 0.1 s on a loaded 2-core machine, seen in CI); the 0.5 s grace is five times that,
+        # and the 2 s delay leaves 1.5 s in which nobody may send
+        early = [a.time - t429 for a in later[1:] if 0.5 < a.time - t429 < 2.0]
         assert early == [], early
-        assert len(later) == 16 and time.time() - t429 >= 0.8
+        assert len(later) == 16 and time.time() - t429 >= 2.0
         pool.close()

@@ -142,8 +142,8 @@ def test_a_wedged_worker_is_replaced(ray_cluster: object) -> None:
     import ray
 
     with LoopbackServer() as server:
-        # call timeout (max_retries + 1) x timeout_s = 1 s, limiter time not counted
-        pool = VLMWorkerPool(provider(server, "wedged", timeout_s=1.0, max_retries=0), ["m"], 2)
+        # call timeout (max_retries + 1) x timeout_s = 2 s, limiter time not counted
+        pool = VLMWorkerPool(provider(server, "wedged", timeout_s=2.0, max_retries=0), ["m"], 2)
         try:
             pids = [ray.get(w.__ray_call__.remote(lambda _: os.getpid()), timeout=60) for w in pool.handles]
             os.kill(pids[0], signal.SIGSTOP)  # alive to Ray, answering nothing: the first call's worker
@@ -159,16 +159,17 @@ def test_a_slow_limiter_is_not_a_failed_worker(ray_cluster: object) -> None:
     import ray
 
     with LoopbackServer() as server:
-        # the call may take 0.5 s of its own; the limiter holds it 2 s (a 429's named delay)
-        cfg = provider(server, "slow-limiter", window_s=0.2, timeout_s=0.5, max_server_delay_s=0.0, max_retries=0)
+        # the call may take 2 s of its own (a loopback call took over 0.5 s on a loaded CI machine);
+        # the limiter holds it 5 s (a 429's named delay), well past that timeout
+        cfg = provider(server, "slow-limiter", window_s=0.2, timeout_s=2.0, max_server_delay_s=0.0, max_retries=0)
         pool = VLMWorkerPool(cfg, ["m"], 1)
         try:
             ray.get(pool.handles[0].__ray_ready__.remote(), timeout=60)
             limiter = limiter_actor("slow-limiter", "m", limits_of(cfg))
-            ray.get(limiter.pause.remote(2.0), timeout=30)
+            ray.get(limiter.pause.remote(5.0), timeout=30)
             replies = asyncio.run(gather_calls(pool, 2))
             assert all(r.text for r in replies)
-            assert all(r.limiter_wait_s > 1.0 for r in replies)  # they did wait for the limiter
+            assert all(r.limiter_wait_s > 2.0 for r in replies)  # they did wait for the limiter
             assert pool.replaced == 0 and len(server.arrivals) == 2
         finally:
             pool.close()
