@@ -20,26 +20,50 @@ that the segmentation pass shows as empty get the far plane's depth, so no depth
 the sky; with depth asked for but not segmentation, that pass is made anyway and not shipped.
 
 A MuJoCo renderer is bound to the thread that created it, so a :class:`SceneRenderer` must be
-used and closed on one thread (a simulator actor is a single-threaded process).
+used and closed on one thread (a simulator actor is a single-threaded process). The GL context
+itself is made once per thread and shared by every scene rendered there: on Mesa's CPU renderer
+a new context costs some 0.2 s, most of what opening a scene costs, while a MuJoCo render context
+(the model's buffers and textures) in an existing one costs 0.01-0.05 s. Each render context
+binds its own offscreen framebuffer before it draws, so scenes sharing the GL context render
+bit for bit as they would alone.
 """
 
 from __future__ import annotations
+
+import threading
+from typing import Any
 
 import mujoco
 import numpy as np
 from mujoco import gl_context
 
-from pw_ray.config import RenderConfig
+from pw_ray.config import MAX_RENDER_HEIGHT, MAX_RENDER_WIDTH, RenderConfig
 from pw_ray.errors import RenderError
 from pw_ray.world.camera import CameraPose
 from pw_ray.world.imaging import encode_jpeg, encode_png, encode_thumbnail
 from pw_ray.world.observation import EncodedImage, Needs, Observation, SeenObject
 from pw_ray.world.scene import Scene
 
+_thread = threading.local()
+
+
+def _gl() -> Any:
+    """The calling thread's GL context, current; ``None`` where MuJoCo has no GL backend to make
+    one (the caller's own context is then current)."""
+    if gl_context.GLContext is None:
+        return None
+    gl = getattr(_thread, "gl", None)
+    if gl is None:
+        # the size is unused by EGL, and only bounds the window buffer for OSMesa: MuJoCo renders
+        # into its own offscreen framebuffer
+        gl = _thread.gl = gl_context.GLContext(MAX_RENDER_WIDTH, MAX_RENDER_HEIGHT)
+    gl.make_current()  # another library may have made its own current on this thread
+    return gl
+
 
 class _Context:
-    """One GL context, MuJoCo render context and scene for one model (what ``mujoco.Renderer``
-    holds), with or without multisampling."""
+    """One MuJoCo render context and scene for one model, on the thread's GL context (what
+    ``mujoco.Renderer`` holds), with or without multisampling."""
 
     def __init__(
         self, model: mujoco.MjModel, width: int, height: int, *, multisample: bool, config: RenderConfig
@@ -50,17 +74,22 @@ class _Context:
         self.option = mujoco.MjvOption()
         self.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = config.shadows
         self.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = config.reflections
-        self.gl = gl_context.GLContext(width, height) if gl_context.GLContext is not None else None
-        if self.gl is not None:
-            self.gl.make_current()
-        samples = model.vis.quality.offsamples
-        if not multisample:  # read when the context is made; the model is left as it was
-            model.vis.quality.offsamples = 0
+        self.gl = _gl()
+        # read when the context is made; the model is left as it was. The offscreen buffers are
+        # the frame's size, not the model's 1280x960 bound, and no shadow map is made for a
+        # renderer that draws no shadows (MuJoCo's default is 4096x4096): on Mesa's CPU renderer
+        # those allocations were most of the 0.1-0.17 s a scene took to open, for the same pixels
+        quality, buffer = model.vis.quality, model.vis.global_
+        saved = quality.offsamples, quality.shadowsize, buffer.offwidth, buffer.offheight
+        if not multisample:
+            quality.offsamples = 0
+        if not config.shadows:
+            quality.shadowsize = 0
+        buffer.offwidth, buffer.offheight = width, height
         try:
             self.mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
         finally:
-            model.vis.quality.offsamples = samples
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
+            quality.offsamples, quality.shadowsize, buffer.offwidth, buffer.offheight = saved
         self.mjr.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR  # reversed z, as mujoco.Renderer
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
@@ -69,8 +98,9 @@ class _Context:
         self, model: mujoco.MjModel, data: mujoco.MjData, camera_id: int, *, depth: bool, segment: bool
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """One pass: the rgb (or segment-id colours) and, if asked, the metric depth, top row first."""
-        if self.gl is not None:
-            self.gl.make_current()
+        _gl()
+        # the framebuffer bound last may be another scene's, on the shared GL context
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
         self.camera.fixedcamid = camera_id
         mujoco.mjv_updateScene(
             model, data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL.value, self.scene
@@ -95,13 +125,9 @@ class _Context:
         return np.ascontiguousarray(rgb), None if metric is None else np.ascontiguousarray(metric)
 
     def close(self) -> None:
-        if self.gl is not None:
-            with self.gl.as_current():
-                self.mjr.free()
-            self.gl.free()
-            self.gl = None
-        else:
-            self.mjr.free()
+        if self.gl is not None:  # the context it was made in; that stays, for the next scene
+            self.gl.make_current()
+        self.mjr.free()
 
 
 def _metric_depth(model: mujoco.MjModel, raw: np.ndarray, *, orthographic: bool) -> np.ndarray:

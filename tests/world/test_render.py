@@ -8,6 +8,7 @@ import pytest
 from pw_ray import Simulator
 from pw_ray.config import RenderConfig, WorldConfig
 from pw_ray.errors import RenderError
+from pw_ray.tasks import load_tasks
 from pw_ray.world import decode_image, encode_jpeg, encode_png
 
 
@@ -89,3 +90,25 @@ def test_rendering_works_when_mujoco_was_imported_first() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "(24, 32, 3)"
+
+
+def test_scenes_sharing_the_threads_gl_context_render_as_alone(world_config: WorldConfig) -> None:
+    # every scene's render context lives on the thread's one GL context: a scene drawn between
+    # two frames of another must not change the other's bytes (nor leave its framebuffer bound)
+    def frames(sim: Simulator) -> list[bytes]:
+        root = sim.reset()
+        obs = [root.observation] + [sim.step(root.state, a).observation for a in sim.actions(root.state)[:2]]
+        return [o.rgb.tobytes() + o.depth.tobytes() + o.segmentation.tobytes() for o in obs]
+
+    big = world_config.model_copy(update={"render": RenderConfig(width=160, height=120)})
+    task = load_tasks("builtin:mini")[0]
+    with Simulator.for_scene("tabletop", config=world_config) as sim:
+        alone = frames(sim)
+    with Simulator.for_scene("tabletop", config=world_config) as a, Simulator.for_task(task, big) as b:
+        a.reset()  # a's render context is made first, b's is bound last
+        other = frames(b)
+        assert frames(a) == alone
+        with Simulator.for_task(task, big) as c:
+            assert frames(c) == other
+    with Simulator.for_scene("tabletop", config=world_config) as sim:
+        assert frames(sim) == alone  # after the others' contexts were freed
