@@ -18,7 +18,7 @@ from pw_ray.agents import (
     View,
     perceive,
 )
-from pw_ray.config import WorldConfig
+from pw_ray.config import RenderConfig, WorldConfig
 from pw_ray.tasks import load_tasks, parse_answer, score
 from pw_ray.world import Transition
 from pw_ray.world.actions import Action, Kind
@@ -67,11 +67,13 @@ def test_questions_carry_no_ground_truth() -> None:
 
 def test_agents_run_on_tasks_whose_answers_were_removed() -> None:
     answerer, verifier, policy = OfflineAnswerer(), OfflineVerifier(), OfflineActivePolicy()
+    # small renders: this checks that every kind of question runs without its answer, not accuracy
+    small = WorldConfig(render=RenderConfig(width=96, height=72))
     for task in MINI:
         blind = task.without_answer()
         assert blind.answer is None
         q = Question.from_task(blind)
-        with Simulator.for_task(blind, DEFAULT) as sim:
+        with Simulator.for_task(blind, small) as sim:
             root = sim.reset()
             history = [View((), root.observation)]
             actions = sim.actions(root.state)
