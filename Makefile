@@ -25,9 +25,13 @@ lint: $(BIN)/.installed
 	$(BIN)/ruff format --check pw_ray tests benchmarks
 	$(BIN)/mypy
 
+# The tests without Ray on both cores, then the Ray tests alone: those share one 2-CPU cluster
+# and time failovers and rate limits, which a second busy worker would skew. Plain `pytest`
+# runs everything in one process, as before.
 test: lint
 	@./scripts/ensure-system-deps.sh --test
-	$(BIN)/pytest
+	$(BIN)/pytest -m "not ray" -n 2
+	$(BIN)/pytest -m ray
 
 bench: $(BIN)/.installed
 	$(BIN)/python benchmarks/world_bench.py

@@ -32,9 +32,16 @@ def world_config() -> WorldConfig:
     return SMALL
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    # `make test` runs the tests not marked 'ray' two at a time, and each would start a cluster
+    for item in items:
+        if "ray_cluster" in getattr(item, "fixturenames", ()) and item.get_closest_marker("ray") is None:
+            raise pytest.UsageError(f"{item.nodeid} uses the Ray cluster but is not marked 'ray'")
+
+
 @pytest.fixture(scope="session")
 def ray_cluster() -> Iterator[object]:
-    """A 2-CPU local Ray cluster shared by every test of the session that needs one."""
+    """A 2-CPU local Ray cluster shared by every test of the session that needs one (marked ``ray``)."""
     ray = pytest.importorskip("ray")
     if ray.is_initialized():
         yield ray
