@@ -17,9 +17,10 @@ MINI = load_tasks("builtin:mini")
 ONE_EACH = [t for t in MINI if t.id.endswith("-000")]
 #: Small renders: the pool's behaviour, not pictures, is under test.
 WORLD = {"render": {"width": 96, "height": 72}}
-#: Short budgets: every method still expands, prunes and replays on every scene, and the three
-#: cabinet measurements, which run to the budget, stop at six steps instead of fifteen.
-BUDGETS = {"search": {"max_steps": 6}, "active": {"max_steps": 6}}
+#: Short budgets: two of the schedule's wide steps and two narrow ones, so every method still
+#: expands, prunes and replays on every scene, and the measurements that run to the budget stop
+#: at four steps instead of fifteen.
+BUDGETS = {"search": {"max_steps": 4}, "active": {"max_steps": 4}}
 
 
 @pytest.fixture(scope="module")

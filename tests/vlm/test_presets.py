@@ -10,7 +10,10 @@ import json
 import os
 import subprocess
 import sys
+import threading
+import time
 import zipfile
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +24,7 @@ from pw_ray import ParallelWorld
 from pw_ray.config import Price, ProviderConfig, RunConfig
 from pw_ray.errors import ConfigError
 from pw_ray.vlm.presets import load_preset, merge, preflight, preset_names, resolve_provider
+from pw_ray.vlm.ratelimit import existing_limiter
 
 from ..conftest import TEST_API_KEY
 from .server import LoopbackServer, schema_reply
@@ -33,7 +37,8 @@ CHEAP: dict[str, Any] = {
     "pool": {"backend": "local"},
     "world": {"render": {"width": 96, "height": 72}},
     "search": {"max_steps": 2},
-    "active": {"max_steps": 2},
+    # two steps before Active may stop, so that its calls go on after the limiters are killed
+    "active": {"min_steps": 2, "max_steps": 2},
 }
 
 
@@ -158,19 +163,47 @@ def test_the_cli_preflight_fails_before_ray(tmp_path: Path) -> None:
     assert not out.exists()  # nothing ran: no results folder, no Ray session
 
 
+def _kill_limiters(server: LoopbackServer, name: str, models: Iterable[str], killed: list[tuple[str, float]]) -> None:
+    """Kill the provider's shared limiters once one more request has reached ``server``."""
+    import ray
+
+    after, deadline = len(server.arrivals), time.monotonic() + 60
+    while len(server.arrivals) <= after and time.monotonic() < deadline:
+        time.sleep(0.005)
+    for model in models:
+        handle = existing_limiter(name, model)
+        if handle is not None:
+            ray.kill(handle, no_restart=True)
+            killed.append((handle._actor_id.hex(), time.time()))
+
+
 @pytest.mark.ray
 @pytest.mark.parametrize("name", PRESETS)
 def test_every_preset_runs_two_questions_end_to_end_with_no_rejected_request(ray_cluster: object, name: str) -> None:
+    # and with its shared limiters killed mid-run: the calls go on through recreated ones
     preset = load_preset(name)
     keyed = bool(preset.api_key_env)
     tasks = [pw_ray.load_tasks("builtin:mini").by_id(q) for q in QUESTIONS]
+    models = list(dict.fromkeys([preset.verifier_model, preset.answer_model]))
     with LoopbackServer(
         dialect=preset.effective_dialect, api_key=TEST_API_KEY if keyed else None, responder=schema_reply, usage=None
     ) as server:
         # the run config points the preset at the loopback server; everything else is the preset's
         provider: dict[str, Any] = {"base_url": server.url, **({"api_key_env": "PW_TEST_API_KEY"} if keyed else {})}
+        results = {}
         with ParallelWorld(agents=name, provider=provider, **CHEAP) as pw:
-            results = {m: pw.solve_many(tasks, method=m) for m in ("parallelworld", "active")}
+            for method in ("parallelworld", "active"):
+                killed: list[tuple[str, float]] = []
+                killer = threading.Thread(
+                    target=_kill_limiters, args=(server, preset.name, models, killed), daemon=True
+                )
+                killer.start()
+                results[method] = pw.solve_many(tasks, method=method)  # a crashed question raises here
+                killer.join(timeout=60)
+                assert killed, f"{method}: no call reached the server"
+                assert [a for a in server.arrivals if a.time > max(t for _, t in killed)], method  # calls went on
+                live = {h._actor_id.hex() for h in map(lambda m: existing_limiter(preset.name, m), models) if h}
+                assert live - {k for k, _ in killed}, method  # through a recreated limiter
         assert server.rejected == [], json.dumps([a.rejected for a in server.rejected])[:2000]
         assert all(not a.ignored for a in server.arrivals)
     for method, rows in results.items():

@@ -5,8 +5,6 @@ from __future__ import annotations
 import asyncio
 import json
 import re
-import threading
-import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -16,17 +14,12 @@ from pw_ray import ParallelWorld, load_tasks
 from pw_ray.config import ProviderConfig, WorldConfig
 from pw_ray.errors import PwRayError, VLMRequestError, VLMWorkerError
 from pw_ray.vlm.messages import Prompt
-from pw_ray.vlm.presets import load_preset
 from pw_ray.vlm.ratelimit import existing_limiter, limiter_actor
 from pw_ray.vlm.worker import VLMWorkerPool, limits_of
 
-from ..conftest import TEST_API_KEY
 from .server import LoopbackServer, Scripted
 
 pytestmark = pytest.mark.ray
-
-#: Every shipped provider preset; a new preset gets the kill test by being added here.
-PRESETS = ("openai", "anthropic", "gemini", "vllm")
 
 
 def _strings(value: Any) -> Iterator[str]:
@@ -246,48 +239,3 @@ def test_errors_name_provider_model_and_reason_in_one_line(ray_cluster: object) 
     message = str(caught.value)
     assert message.startswith("provider 'errors' model 'v': HTTP 401")
     assert "\n" not in message and "\x1b" not in message and caught.value.status == 401
-
-
-@pytest.mark.parametrize("preset", PRESETS)
-def test_two_builtin_questions_on_every_preset_with_the_limiter_killed(
-    ray_cluster: object, world_config: WorldConfig, preset: str
-) -> None:
-    import ray
-
-    suite = load_tasks("builtin:mini")
-    tasks = [suite.by_id("occlusion-000"), suite.by_id("counting-000")]
-    shipped = load_preset(preset)
-    strict = {"dialect": shipped.effective_dialect, "api_key": TEST_API_KEY if shipped.api_key_env else None}
-    with LoopbackServer(latency=0.02, responder=responder, **strict) as server:
-        cfg = shipped.model_copy(update={"base_url": server.url, "api_key_env": "PW_TEST_API_KEY"})
-        models = dict.fromkeys([cfg.verifier_model, cfg.answer_model])
-
-        def kill_limiters(after: int, killed: list[tuple[str, float]]) -> None:
-            deadline = time.monotonic() + 60
-            while len(server.arrivals) <= after and time.monotonic() < deadline:
-                time.sleep(0.005)
-            for model in models:
-                handle = existing_limiter(cfg.name, model)
-                if handle is not None:
-                    ray.kill(handle, no_restart=True)
-                    killed.append((actor_id(handle), time.time()))
-
-        # Active takes two steps before it may stop, so that its calls go on after the kill
-        active = {"min_steps": 2, "max_steps": 3}
-        with ParallelWorld(
-            agents="vlm", provider=cfg, world=world_config, pool={"backend": "local"}, active=active
-        ) as pw:
-            for method in ("parallelworld", "active"):
-                killed: list[tuple[str, float]] = []
-                killer = threading.Thread(target=kill_limiters, args=(len(server.arrivals), killed), daemon=True)
-                killer.start()
-                results = pw.solve_many(tasks, method=method)  # a crashed question raises here
-                killer.join(timeout=60)
-                assert killed, f"{method}: no call reached the server"
-                later = [a for a in server.arrivals if a.time > max(t for _, t in killed)]
-                fresh = {actor_id(h) for h in map(lambda m: existing_limiter(cfg.name, m), models) if h is not None}
-                assert later, method  # the limiters died mid-run, and calls went on after them
-                assert fresh - {k for k, _ in killed}, method  # through a recreated limiter
-                assert all(r.parsed is not None for r in results), method  # the confident first option
-                assert all(r.stats.model_calls >= 1 for r in results), method
-        assert server.rejected == []  # every request, before and after the kills, as the service accepts
