@@ -98,7 +98,8 @@ class _Context:
         self, model: mujoco.MjModel, data: mujoco.MjData, camera_id: int, *, depth: bool, segment: bool
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """One pass: the rgb (or segment-id colours) and, if asked, the metric depth, top row first."""
-        _gl()
+        if self.gl is not None:  # the context it was made in (another may be current here)
+            self.gl.make_current()
         # the framebuffer bound last may be another scene's, on the shared GL context
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
         self.camera.fixedcamid = camera_id
