@@ -10,6 +10,7 @@ here reads the scene registry or the simulator.
 from __future__ import annotations
 
 import colorsys
+import functools
 import math
 import weakref
 from collections.abc import Iterable, Mapping
@@ -109,11 +110,14 @@ def focal_pixels(obs: Observation) -> float:
     return (obs.rgb.shape[0] / 2) / math.tan(math.radians(obs.fovy) / 2)
 
 
-def camera_rays(
-    pos: tuple[float, float, float], yaw: float, pitch: float, fovy: float, height: int, width: int
-) -> np.ndarray:
+@functools.lru_cache(maxsize=64)
+def camera_rays(yaw: float, pitch: float, fovy: float, height: int, width: int) -> np.ndarray:
     """(H, W, 3) ray directions scaled so that ``pos + ray * depth`` is a pixel's world point
-    (each ray's component along the optical axis is 1; MuJoCo depth is distance along that axis)."""
+    (each ray's component along the optical axis is 1; MuJoCo depth is distance along that axis).
+
+    Read-only and cached by orientation: every role measures the same images (perception, the
+    occupancy scan, the support samples), and sibling views share a pose, so most images' rays
+    were computed already; 64 of them at 320x240 hold 59 MB."""
     y, p = math.radians(yaw), math.radians(pitch)
     forward = np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
     left = np.array([-math.sin(y), math.cos(y), 0.0])
@@ -121,17 +125,20 @@ def camera_rays(
     focal = (height / 2) / math.tan(math.radians(fovy) / 2)
     cols = (np.arange(width) + 0.5 - width / 2) / focal
     rows = (height / 2 - np.arange(height) - 0.5) / focal
-    return forward + cols[None, :, None] * -left + rows[:, None, None] * up
+    rays = forward + cols[None, :, None] * -left + rows[:, None, None] * up
+    rays.setflags(write=False)
+    return rays
 
 
-def world_points(obs: Observation) -> np.ndarray | None:
-    """(H, W, 3) world coordinates of every pixel, or ``None`` without a depth channel."""
+def world_points(obs: Observation, stride: int = 1) -> np.ndarray | None:
+    """World coordinates of every ``stride``-th pixel down and across (all of them by default):
+    (H', W', 3), or ``None`` without a depth channel."""
     if obs.depth is None:
         return None
     h, w = obs.depth.shape
     cam = obs.camera
-    rays = camera_rays(cam.pos, cam.yaw, cam.pitch, obs.fovy, h, w)
-    return np.asarray(cam.pos) + rays * obs.depth[..., None].astype(np.float64)
+    rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, h, w)[::stride, ::stride]
+    return np.asarray(cam.pos) + rays * obs.depth[::stride, ::stride, None].astype(np.float64)
 
 
 #: Percepts per image, kept as long as the image is: every role measures the same images.
@@ -147,22 +154,30 @@ def perceive(obs: Observation) -> dict[str, Percept]:
 
 
 def _perceive(obs: Observation) -> dict[str, Percept]:
-    points, depth = world_points(obs), obs.depth
-    if obs.segmentation is None or points is None or depth is None:  # nothing to measure without both
+    depth = obs.depth
+    if obs.segmentation is None or depth is None:  # nothing to measure without both
         return {}
+    cam = obs.camera
+    rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, *depth.shape)
     out: dict[str, Percept] = {}
     for name, seen in obs.seen.items():
         # the index of a *visible* object's label, which is what the segmentation image holds
-        mask = obs.segmentation == obs.labels.index(name)
-        count = int(mask.sum())
+        full = obs.segmentation == obs.labels.index(name)
+        count = int(full.sum())
         if not count:
             continue
+        # measured in the object's bounding box and a pixel round it, which holds every pixel the
+        # measures below read: its pixels, in the same order, and their four neighbours
+        window = _window(full)
+        mask, window_depth = full[window], depth[window]
+        points = np.asarray(cam.pos) + rays[window] * window_depth[..., None].astype(np.float64)
         pts = points[mask]
         if len(pts) > MAX_POINTS:
             pts = pts[np.linspace(0, len(pts) - 1, MAX_POINTS).astype(int)]
-        colour = tuple(float(c) for c in obs.rgb[mask].mean(axis=0) / 255.0)
-        distance = float(np.linalg.norm(pts.mean(axis=0) - np.asarray(obs.camera.pos))) if len(pts) else 1.0
-        cut, over = _cut(mask, depth, points[..., 2])
+        colour = tuple(float(c) for c in obs.rgb[window][mask].mean(axis=0) / 255.0)
+        distance = float(np.linalg.norm(pts.mean(axis=0) - np.asarray(cam.pos))) if len(pts) else 1.0
+        cut, over = _cut(mask, window_depth, points[..., 2])
+        top_cut = cut & _top_band(mask, points)
         out[name] = Percept(
             name,
             seen.category,
@@ -171,12 +186,26 @@ def _perceive(obs: Observation) -> dict[str, Percept]:
             pts,
             colour,  # type: ignore[arg-type]
             distance=distance,
-            top_seen=_top_seen(mask, cut, points),
+            # uncut near its highest visible point: neither the frame nor a nearer surface beside
+            # it there (a shelf above it, a wall in front) can hide more of it higher up
+            top_seen=not top_cut.any(),
             whole=not cut.any(),
-            cover=_cover(mask, cut, over, points),
-            top_sight=_top_sight(pts, obs.camera.pos),
+            cover=_cover(top_cut, over),
+            top_sight=_top_sight(pts, cam.pos),
         )
     return out
+
+
+def _window(mask: np.ndarray) -> tuple[slice, slice]:
+    """The rows and columns of ``mask``'s bounding box, a pixel wider on each side inside the frame.
+
+    Cropped to it, an edge of the crop either is the frame's edge or holds none of the mask, so
+    :func:`_cut` finds the same cut pixels in the crop as in the frame."""
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    return (
+        slice(max(int(rows[0]) - 1, 0), int(rows[-1]) + 2),
+        slice(max(int(cols[0]) - 1, 0), int(cols[-1]) + 2),
+    )
 
 
 def _cut(mask: np.ndarray, depth: np.ndarray, height: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -191,7 +220,7 @@ def _cut(mask: np.ndarray, depth: np.ndarray, height: np.ndarray) -> tuple[np.nd
             here = mask & ~neighbour_mask & (neighbour_depth < depth - DEPTH_STEP)
             cut |= here
             over = np.where(here, np.maximum(over, np.roll(height, shift, axis)), over)
-    # the frame's edges (where the roll wrapped round)
+    # the edges of the image given (where the roll wrapped round)
     for edge in (np.s_[0, :], np.s_[-1, :], np.s_[:, 0], np.s_[:, -1]):
         cut[edge] |= mask[edge]
         over[edge] = np.where(mask[edge], -np.inf, over[edge])
@@ -204,17 +233,10 @@ def _top_band(mask: np.ndarray, points: np.ndarray) -> np.ndarray:
     return mask & (points[..., 2] >= top - DEPTH_STEP)
 
 
-def _top_seen(mask: np.ndarray, cut: np.ndarray, points: np.ndarray) -> bool:
-    """Whether the object's silhouette is uncut (``cut``: from :func:`_cut`) near its highest
-    visible point: neither the frame nor a nearer surface beside it there (a shelf above it, a
-    wall in front) can hide more of it higher up."""
-    return not bool(np.any(cut & _top_band(mask, points)))
-
-
-def _cover(mask: np.ndarray, cut: np.ndarray, over: np.ndarray, points: np.ndarray) -> float | None:
+def _cover(top_cut: np.ndarray, over: np.ndarray) -> float | None:
     """The height of the highest nearer surface that cuts the object near its highest visible
-    point (``over``: from :func:`_cut`), ``None`` where none does."""
-    heights = over[cut & _top_band(mask, points)]
+    point (``top_cut``: those cut pixels; ``over``: from :func:`_cut`), ``None`` where none does."""
+    heights = over[top_cut]
     heights = heights[np.isfinite(heights)]
     return float(heights.max()) if len(heights) else None
 

@@ -157,7 +157,7 @@ def scan(obs: Observation, grid: Grid, cal: Calibration = CALIBRATION) -> Scan:
     distance = max(float(np.linalg.norm((lo + hi) / 2 - origin)), grid.voxel)
     stride = max(1, int(grid.voxel * focal_pixels(obs) / distance))
     h, w = obs.depth.shape
-    grid_rays = camera_rays(cam.pos, cam.yaw, cam.pitch, obs.fovy, h, w)[::stride, ::stride]
+    grid_rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, h, w)[::stride, ::stride]
     grid_depth = obs.depth[::stride, ::stride].astype(np.float64)
     grid_hits = origin + grid_rays * grid_depth[..., None]
     rays, depth, hits = grid_rays.reshape(-1, 3), grid_depth.reshape(-1), grid_hits.reshape(-1, 3)
@@ -257,7 +257,7 @@ class OccupancyMap:
     ) -> int:
         """Unknown voxels a camera at this pose would see, up to the first occupied voxel per ray."""
         rows = cal.predict_rows
-        rays = camera_rays(pos, yaw, pitch, fovy, rows, max(1, round(rows * aspect))).reshape(-1, 3)
+        rays = camera_rays(yaw, pitch, fovy, rows, max(1, round(rows * aspect))).reshape(-1, 3)
         origin = np.asarray(pos, dtype=float)
         enter, leave = _clip(origin, rays, self.grid.world_lo, self.grid.world_hi)
         points, ray, step = _march(origin, rays, enter, leave, self.grid.voxel)

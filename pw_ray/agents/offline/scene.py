@@ -114,14 +114,14 @@ def samples(obs: Observation, cal: Calibration = CALIBRATION) -> Samples:
     cached = _SAMPLES.get(obs)
     if cached is not None:
         return cached
-    pts = world_points(obs)
+    stride = max(1, int(cal.voxel * focal_pixels(obs)))
+    pts = world_points(obs, stride)
     if pts is None or obs.segmentation is None:
         out = Samples(np.zeros((0, 3)), np.zeros(0, dtype=object))
     else:
-        stride = max(1, int(cal.voxel * focal_pixels(obs)))
         labels = obs.segmentation[::stride, ::stride].ravel()
         names = np.array([""] + [n if n in obs.seen else "" for n in obs.labels[1:]], dtype=object)
-        out = Samples(pts[::stride, ::stride].reshape(-1, 3), names[labels])
+        out = Samples(pts.reshape(-1, 3), names[labels])
     _SAMPLES[obs] = out
     return out
 
