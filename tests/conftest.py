@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 from collections.abc import Iterator
 
 import pytest
@@ -24,6 +25,16 @@ settings.register_profile("explore", deadline=None)
 settings.load_profile("ci" if os.environ.get("CI") else "explore")
 
 SMALL = WorldConfig(render=RenderConfig(width=96, height=72))
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    # A shell without job control starts background commands (`make test &`, nohup) with SIGINT
+    # ignored, Python then never raises KeyboardInterrupt, and neither do the commands the tests
+    # start (an ignored signal stays ignored across exec). The Ctrl-C tests test what an
+    # interrupt does, so the suite takes interrupts as a terminal would; a handler, unlike an
+    # ignored signal, is reset to the default in every process started from here.
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")
