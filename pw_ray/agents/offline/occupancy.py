@@ -25,7 +25,7 @@ import numpy as np
 
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.scene import Region
-from pw_ray.agents.perception import camera_rays, focal_pixels
+from pw_ray.agents.perception import camera_rays, focal_pixels, world_points
 from pw_ray.world.observation import Observation
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
@@ -156,11 +156,11 @@ def scan(obs: Observation, grid: Grid, cal: Calibration = CALIBRATION) -> Scan:
     # one ray per voxel at the region's distance: finer would re-count voxels, coarser skip them
     distance = max(float(np.linalg.norm((lo + hi) / 2 - origin)), grid.voxel)
     stride = max(1, int(grid.voxel * focal_pixels(obs) / distance))
-    h, w = obs.depth.shape
-    grid_rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, h, w)[::stride, ::stride]
-    grid_depth = obs.depth[::stride, ::stride].astype(np.float64)
-    grid_hits = origin + grid_rays * grid_depth[..., None]
-    rays, depth, hits = grid_rays.reshape(-1, 3), grid_depth.reshape(-1), grid_hits.reshape(-1, 3)
+    grid_rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, *obs.depth.shape)[::stride, ::stride]
+    grid_hits = world_points(obs, stride)
+    assert grid_hits is not None  # the image has depth
+    rays, hits = grid_rays.reshape(-1, 3), grid_hits.reshape(-1, 3)
+    depth = obs.depth[::stride, ::stride].reshape(-1).astype(np.float64)
     enter, leave = _clip(origin, rays, lo, hi)
     # Free space ends where the ray comes within half a voxel diagonal of the surface it hit
     # (measured along the surface normal, from the neighbouring depth pixels): a ray grazing a
