@@ -130,15 +130,14 @@ def camera_rays(yaw: float, pitch: float, fovy: float, height: int, width: int) 
     return rays
 
 
-def world_points(obs: Observation, stride: int = 1) -> np.ndarray | None:
-    """World coordinates of every ``stride``-th pixel down and across (all of them by default):
+def world_points(obs: Observation, pixels: tuple[slice, slice] = (slice(None), slice(None))) -> np.ndarray | None:
+    """World coordinates of the pixels ``pixels`` selects (rows, columns; all by default):
     (H', W', 3), or ``None`` without a depth channel."""
     if obs.depth is None:
         return None
-    h, w = obs.depth.shape
     cam = obs.camera
-    rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, h, w)[::stride, ::stride]
-    return np.asarray(cam.pos) + rays * obs.depth[::stride, ::stride, None].astype(np.float64)
+    rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, *obs.depth.shape)[pixels]
+    return np.asarray(cam.pos) + rays * obs.depth[pixels][..., None].astype(np.float64)
 
 
 #: Percepts per image, kept as long as the image is: every role measures the same images.
@@ -158,7 +157,6 @@ def _perceive(obs: Observation) -> dict[str, Percept]:
     if obs.segmentation is None or depth is None:  # nothing to measure without both
         return {}
     cam = obs.camera
-    rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, *depth.shape)
     out: dict[str, Percept] = {}
     for name, seen in obs.seen.items():
         # the index of a *visible* object's label, which is what the segmentation image holds
@@ -169,8 +167,8 @@ def _perceive(obs: Observation) -> dict[str, Percept]:
         # measured in the object's bounding box and a pixel round it, which holds every pixel the
         # measures below read: its pixels, in the same order, and their four neighbours
         window = _window(full)
-        mask, window_depth = full[window], depth[window]
-        points = np.asarray(cam.pos) + rays[window] * window_depth[..., None].astype(np.float64)
+        mask, window_depth, points = full[window], depth[window], world_points(obs, window)
+        assert points is not None  # the image has depth
         pts = points[mask]
         if len(pts) > MAX_POINTS:
             pts = pts[np.linspace(0, len(pts) - 1, MAX_POINTS).astype(int)]

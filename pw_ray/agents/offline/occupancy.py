@@ -156,11 +156,12 @@ def scan(obs: Observation, grid: Grid, cal: Calibration = CALIBRATION) -> Scan:
     # one ray per voxel at the region's distance: finer would re-count voxels, coarser skip them
     distance = max(float(np.linalg.norm((lo + hi) / 2 - origin)), grid.voxel)
     stride = max(1, int(grid.voxel * focal_pixels(obs) / distance))
-    grid_rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, *obs.depth.shape)[::stride, ::stride]
-    grid_hits = world_points(obs, stride)
+    sampled = np.s_[::stride, ::stride]
+    grid_rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, *obs.depth.shape)[sampled]
+    grid_hits = world_points(obs, sampled)
     assert grid_hits is not None  # the image has depth
     rays, hits = grid_rays.reshape(-1, 3), grid_hits.reshape(-1, 3)
-    depth = obs.depth[::stride, ::stride].reshape(-1).astype(np.float64)
+    depth = obs.depth[sampled].reshape(-1).astype(np.float64)
     enter, leave = _clip(origin, rays, lo, hi)
     # Free space ends where the ray comes within half a voxel diagonal of the surface it hit
     # (measured along the surface normal, from the neighbouring depth pixels): a ray grazing a

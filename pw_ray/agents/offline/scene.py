@@ -115,7 +115,7 @@ def samples(obs: Observation, cal: Calibration = CALIBRATION) -> Samples:
     if cached is not None:
         return cached
     stride = max(1, int(cal.voxel * focal_pixels(obs)))
-    pts = world_points(obs, stride)
+    pts = world_points(obs, np.s_[::stride, ::stride])
     if pts is None or obs.segmentation is None:
         out = Samples(np.zeros((0, 3)), np.zeros(0, dtype=object))
     else:
