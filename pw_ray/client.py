@@ -71,6 +71,7 @@ def _account(result: SolveResult, ledger: Ledger) -> None:
     s.model_calls, s.input_tokens, s.output_tokens = ledger.calls, ledger.input_tokens, ledger.output_tokens
     s.images_sent, s.model_retries, s.rate_limited = ledger.images, ledger.retries, ledger.rate_limited
     s.invalid_replies, s.cost = ledger.invalid_replies, ledger.cost
+    s.unusable_replies, s.refusals = ledger.unusable_replies, ledger.refusals
 
 
 @dataclass

@@ -21,6 +21,7 @@ translated at the boundary (``raise ... from exc``) so callers need to catch onl
     │   ├── VLMRequestError      the request cannot succeed as sent (auth, quota, bad request, ...)
     │   ├── VLMRetryError        retries ran out, or the server asked to wait too long
     │   ├── VLMResponseError     the reply could not be read (not JSON, no content)
+    │   ├── VLMRefusal           the model refused or a content filter withheld the reply
     │   └── VLMWorkerError       VLM workers or the shared rate limiter kept dying
     ├── PoolError                the simulator pool could not complete a call (retries ran out)
     │   └── UnknownTaskKey       an actor was asked about a task it has not opened (the pool reopens it)
@@ -124,6 +125,15 @@ class VLMRetryError(VLMError):
 
 class VLMResponseError(VLMError):
     """The server answered, but the reply could not be read."""
+
+
+class VLMRefusal(VLMError):
+    """The model refused, or the provider's content filter withheld the reply: deterministic, so
+    never retried. ``reply`` is the billed call (its usage and cost), so that it is still counted."""
+
+    def __init__(self, message: str, *, status: int | None = None, reply: object = None) -> None:
+        super().__init__(message, status=status)
+        self.reply = reply
 
 
 class VLMWorkerError(VLMError):

@@ -23,7 +23,7 @@ from typing import Any
 
 from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View, scoped
 from pw_ray.config import ProviderConfig
-from pw_ray.errors import ActionParseError, VLMResponseError
+from pw_ray.errors import ActionParseError, VLMRefusal, VLMResponseError
 from pw_ray.vlm.messages import Image, Prompt, Reply, extract_json
 from pw_ray.world.actions import Action
 from pw_ray.world.imaging import encode_jpeg, encode_png
@@ -87,6 +87,11 @@ class Ledger:
     cost: float | None = 0.0
     """Dollars; ``None`` once any call had no price (the total is then unknown, not smaller)."""
     invalid_replies: int = 0
+    unusable_replies: int = 0
+    """Provider replies (billed where they said so) whose content could not be used: unreadable,
+    cut off or refused; their tokens and cost are in the totals above."""
+    refusals: int = 0
+    """Calls the model refused, or a content filter withheld (each an abstention)."""
     limiter_wait_s: float = 0.0
     latencies: list[float] = field(default_factory=list)
 
@@ -98,6 +103,7 @@ class Ledger:
         self.rate_limited += reply.rate_limited
         self.cost = None if self.cost is None or reply.cost is None else self.cost + reply.cost
         self.limiter_wait_s += reply.limiter_wait_s
+        self.unusable_replies += reply.unusable
         self.latencies.append(reply.latency_s)
 
 
@@ -147,6 +153,11 @@ class VLMBackend:
             except asyncio.CancelledError:
                 ledger.input_tokens += current.estimated_tokens(0)
                 raise
+            except VLMRefusal as refused:  # deterministic: asking again would be refused again
+                if isinstance(refused.reply, Reply):
+                    ledger.add(refused.reply)
+                ledger.refusals += 1
+                return None  # an abstention, counted as a refusal, not as an invalid reply
             ledger.add(reply)
             if reply.unreadable:  # the client already retried the envelope: an abstention
                 break

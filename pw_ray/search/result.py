@@ -113,6 +113,11 @@ class Stats:
     rate_limited: int = 0
     """429 responses seen."""
     invalid_replies: int = 0
+    unusable_replies: int = 0
+    """Billed provider replies whose content could not be used (unreadable, cut off, refused);
+    counted in the tokens and the cost."""
+    refusals: int = 0
+    """Model calls refused by the model or withheld by a content filter (each an abstention)."""
     cost: float | None = 0.0
     """Estimated dollars, from the provider's price table; ``None`` (unknown) when a model that
     was called has no price."""

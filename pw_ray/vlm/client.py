@@ -15,14 +15,22 @@ import os
 import random
 import time
 from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import httpx
 
 from pw_ray.config import ProviderConfig
-from pw_ray.errors import VLMError, VLMRequestError, VLMResponseError, VLMRetryError
+from pw_ray.errors import VLMError, VLMRefusal, VLMRequestError, VLMRetryError
 from pw_ray.vlm import retry
-from pw_ray.vlm.messages import Prompt, Reply, Usage, anthropic_body, openai_body, parse_anthropic, parse_openai
+from pw_ray.vlm.dialects import LIMITS
+from pw_ray.vlm.messages import Envelope, Prompt, Reply, Usage, anthropic_body, openai_body, read_anthropic, read_openai
+
+#: Added to a prompt whose reply was cut off at the output limit, for its one retry.
+TRUNCATED_HINT = (
+    "Your previous reply was cut off at the output limit. Reply again with only the JSON object, "
+    "and keep the reasoning to one short sentence."
+)
 
 
 class Limiter(Protocol):
@@ -41,6 +49,23 @@ FAIL_FAST = {
     403: "the API key may not use this model or endpoint; check the key's permissions",
     404: "the endpoint or model was not found; check provider.base_url and the model names",
 }
+
+
+@dataclass
+class _Bill:
+    """What one call's attempts cost so far."""
+
+    usage: Usage = field(default_factory=Usage)
+    unmetered: int = 0
+    """2xx replies without a usage object (billed or not: the provider did not say)."""
+    unusable: int = 0
+    rate_limited: int = 0
+
+    def add(self, usage: Usage | None) -> None:
+        if usage is None:
+            self.unmetered += 1
+        else:
+            self.usage = self.usage + usage
 
 
 class VLMClient:
@@ -102,21 +127,24 @@ class VLMClient:
     async def complete(self, prompt: Prompt, model: str) -> Reply:
         """One call, retried on transient failure. Raises a :class:`VLMError` subclass.
 
-        A 200 whose envelope cannot be read (not JSON, no message text) is retried like a 5xx;
-        when every attempt was such a reply, the result is an empty :class:`Reply` whose
-        ``unreadable`` says why, which the agents count as an abstention.
+        Every 2xx reply's usage is read before its content is judged, and charged to the reply,
+        the limiter and the cost whether or not the content can be used. A reply that cannot be
+        read (not JSON, no text) is retried like a 5xx; one cut off at the output limit is
+        retried once with :data:`TRUNCATED_HINT`; a refusal or content filter raises
+        :class:`VLMRefusal` at once, carrying the billed reply. When no attempt gave usable text,
+        the result is an empty :class:`Reply` whose ``unreadable`` says why (an abstention).
         """
         cfg = self.config
-        body = anthropic_body(prompt, model, cfg) if cfg.api == "anthropic" else openai_body(prompt, model, cfg)
-        payload = json.dumps(body).encode()
+        payload = self._payload(prompt, model)
         headers = self._headers()
         limiter = self.limiters.get(model)
         estimate = prompt.estimated_tokens(cfg.max_tokens)
         started = time.perf_counter()
-        rate_limited = 0
+        bill = _Bill()
         last: str = ""
         waited = 0.0
         unreadable = ""
+        truncated = False
         for attempt in range(cfg.max_retries + 1):
             gid = None
             if limiter is not None:
@@ -126,6 +154,7 @@ class VLMClient:
             response_headers: Mapping[str, str] = {}
             used: int | None = None
             unreadable = ""
+            delay = 0.0
             try:
                 try:
                     # the whole attempt, not each read: a trickled reply cannot outlast timeout_s
@@ -142,28 +171,36 @@ class VLMClient:
                     response_headers = response.headers
                     status = response.status_code
                     if status < 300:
-                        try:
-                            text, usage = self._parse(response)
-                        except VLMResponseError as exc:
-                            unreadable = last = self._redact(str(exc))
-                            delay = retry.backoff(attempt, self._rng)
-                        else:
-                            used = usage.input_tokens + usage.output_tokens or None
-                            return Reply(
-                                text=text,
-                                usage=usage,
-                                model=model,
-                                latency_s=time.perf_counter() - started,
-                                limiter_wait_s=waited,
-                                retries=attempt,
-                                rate_limited=rate_limited,
-                                images=prompt.images,
-                                cost=self.cost(model, usage.input_tokens, usage.output_tokens),
+                        envelope = self._read(response)
+                        bill.add(envelope.usage)
+                        if envelope.usage is not None:
+                            used = envelope.usage.input_tokens + envelope.usage.output_tokens or None
+                        if envelope.refusal:
+                            bill.unusable += 1
+                            reply = self._reply(prompt, model, bill, started, waited, attempt)
+                            raise VLMRefusal(
+                                f"provider {cfg.name!r}: model {model!r} refused the request: "
+                                f"{self._redact(envelope.refusal)}",
+                                status=status,
+                                reply=replace(reply, unreadable=envelope.refusal),
                             )
+                        if not envelope.problem:
+                            return replace(
+                                self._reply(prompt, model, bill, started, waited, attempt), text=envelope.text
+                            )
+                        bill.unusable += 1
+                        unreadable = last = self._redact(envelope.problem)
+                        if envelope.truncated:
+                            if truncated:  # cut off twice: more of the same request cannot help
+                                break
+                            truncated = True
+                            payload = self._payload(replace(prompt, parts=(*prompt.parts, TRUNCATED_HINT)), model)
+                        else:
+                            delay = retry.backoff(attempt, self._rng)
                     else:
                         delay = await self._failed(response, attempt, limiter)
                         if status == 429:
-                            rate_limited += 1
+                            bill.rate_limited += 1
                         last = f"HTTP {status}: {self._redact(_error_info(response)[1])}"
             finally:
                 if limiter is not None and gid is not None:
@@ -172,20 +209,38 @@ class VLMClient:
                 break
             await asyncio.sleep(delay)
         if unreadable:
-            return Reply(
-                text="",
-                usage=Usage(),
-                model=model,
-                latency_s=time.perf_counter() - started,
-                retries=cfg.max_retries,
-                rate_limited=rate_limited,
-                images=prompt.images,
-                # the unreadable 200s were billed, but their usage could not be read
-                cost=None,
-                limiter_wait_s=waited,
-                unreadable=unreadable,
-            )
+            return replace(self._reply(prompt, model, bill, started, waited, cfg.max_retries), unreadable=unreadable)
         raise VLMRetryError(f"provider {cfg.name!r}: gave up after {cfg.max_retries + 1} attempts; last: {last}")
+
+    def _payload(self, prompt: Prompt, model: str) -> bytes:
+        """The request body, refused before sending when it breaks the service's size limit."""
+        cfg = self.config
+        body = anthropic_body(prompt, model, cfg) if cfg.api == "anthropic" else openai_body(prompt, model, cfg)
+        payload = json.dumps(body).encode()
+        limit = LIMITS[cfg.effective_dialect].max_request_bytes
+        if limit is not None and len(payload) > limit:
+            raise VLMRequestError(
+                f"provider {cfg.name!r}: the request is {len(payload)} bytes; {cfg.effective_dialect} accepts at "
+                f"most {limit} bytes per request (send fewer or smaller images: provider.max_images_per_request, "
+                "provider.image_format, world.render size)"
+            )
+        return payload
+
+    def _reply(self, prompt: Prompt, model: str, bill: _Bill, started: float, waited: float, retries: int) -> Reply:
+        usage = bill.usage
+        return Reply(
+            text="",
+            usage=usage,
+            model=model,
+            latency_s=time.perf_counter() - started,
+            limiter_wait_s=waited,
+            retries=retries,
+            rate_limited=bill.rate_limited,
+            images=prompt.images,
+            # a 2xx without a usage object may have been billed: then the cost is unknown, not 0
+            cost=None if bill.unmetered else self.cost(model, usage.input_tokens, usage.output_tokens),
+            unusable=bill.unusable,
+        )
 
     async def _failed(self, response: httpx.Response, attempt: int, limiter: Limiter | None) -> float:
         """The delay before retrying an error response, or the error to raise when retrying cannot help."""
@@ -216,18 +271,17 @@ class VLMClient:
             await limiter.pause(asked)  # every worker waits, not only this one
         return asked if asked is not None else retry.backoff(attempt, self._rng)
 
-    def _parse(self, response: httpx.Response) -> tuple[str, Usage]:
+    def _read(self, response: httpx.Response) -> Envelope:
         try:
             data = response.json()
-        except (json.JSONDecodeError, ValueError) as exc:
-            raise VLMResponseError(
-                f"provider {self.config.name!r}: the reply is not JSON: {response.text[:200]!r}"
-            ) from exc
-        parse = parse_anthropic if self.config.api == "anthropic" else parse_openai
-        try:
-            return parse(data)
-        except VLMResponseError as exc:
-            raise VLMResponseError(f"provider {self.config.name!r}: {exc}") from exc
+        except (json.JSONDecodeError, ValueError):
+            return Envelope(
+                None, problem=f"provider {self.config.name!r}: the reply is not JSON: {response.text[:200]!r}"
+            )
+        envelope = read_anthropic(data) if self.config.api == "anthropic" else read_openai(data)
+        if envelope.problem:
+            return replace(envelope, problem=f"provider {self.config.name!r}: {envelope.problem}")
+        return envelope
 
     def cost(self, model: str, input_tokens: int, output_tokens: int) -> float | None:
         """Dollars for the tokens, or ``None`` when ``model`` has no price (unknown, not free)."""

@@ -56,6 +56,9 @@ class Usage:
     input_tokens: int = 0
     output_tokens: int = 0
 
+    def __add__(self, other: Usage) -> Usage:
+        return Usage(self.input_tokens + other.input_tokens, self.output_tokens + other.output_tokens)
+
 
 @dataclass(frozen=True)
 class Reply:
@@ -74,8 +77,11 @@ class Reply:
     cost: float | None = None
     """Dollars, from ``provider.prices``; ``None`` when the model has no price (unknown, not free)."""
     unreadable: str = ""
-    """Why the server's 200 replies could not be read, when every attempt failed (then ``text`` is
-    empty and the call counts as an abstention); empty for a readable reply."""
+    """Why the server's 200 replies could not be used, when no attempt could (then ``text`` is
+    empty and the call counts as an abstention); empty for a usable reply."""
+    unusable: int = 0
+    """Attempts the provider answered (and billed, where it said so) whose content could not be
+    used: unreadable, cut off or refused. Their tokens are in ``usage``."""
     meta: dict[str, Any] = field(default_factory=dict)
 
 
@@ -182,12 +188,15 @@ def openai_body(prompt: Prompt, model: str, cfg: ProviderConfig) -> dict[str, An
     if cfg.reasoning_effort is not None:
         body["reasoning_effort"] = cfg.reasoning_effort
     if prompt.schema is not None and cfg.structured_output:
-        check_strict_schema(prompt.schema, prompt.schema_name)
-        body["response_format"] = {
-            "type": "json_schema",
-            "json_schema": {"name": prompt.schema_name, "schema": prompt.schema, "strict": True},
-        }
-    return body
+        if dialect == "zhipu":  # GLM's response_format takes json_object only: the shape is in the prompt
+            body["response_format"] = {"type": "json_object"}
+        else:
+            check_strict_schema(prompt.schema, prompt.schema_name)
+            body["response_format"] = {
+                "type": "json_schema",
+                "json_schema": {"name": prompt.schema_name, "schema": prompt.schema, "strict": True},
+            }
+    return {**body, **cfg.extra_body}
 
 
 def anthropic_body(prompt: Prompt, model: str, cfg: ProviderConfig) -> dict[str, Any]:
@@ -223,48 +232,86 @@ def anthropic_body(prompt: Prompt, model: str, cfg: ProviderConfig) -> dict[str,
         "system": system,
         "messages": [{"role": "user", "content": blocks}],
     }
-    if cfg.temperature is not None:
+    if cfg.temperature is not None:  # the preflight refused it for models that do not take it
         body["temperature"] = cfg.temperature
-    return body
+    return {**body, **cfg.extra_body}
 
 
-def parse_openai(data: Any) -> tuple[str, Usage]:
-    """Text and usage of a Chat Completions reply; raises when there is no message text."""
+@dataclass(frozen=True)
+class Envelope:
+    """What a 2xx reply says, read before its content is judged: the bill comes first."""
+
+    usage: Usage | None
+    """Tokens billed, ``None`` when the reply carries no usage object."""
+    text: str = ""
+    refusal: str = ""
+    """The provider's refusal or content-filter reason: deterministic, so never retried."""
+    truncated: bool = False
+    """Cut off at the output limit (``finish_reason: length``, ``stop_reason: max_tokens``)."""
+    problem: str = ""
+    """Why the text cannot be used; empty when it can."""
+
+
+def read_openai(data: Any) -> Envelope:
+    """A Chat Completions reply: usage, then the first choice's text, refusal or cut-off."""
+    usage = _usage(data, "prompt_tokens", "completion_tokens")
     try:
         choice = data["choices"][0]
-        text = choice["message"]["content"]
-    except (KeyError, IndexError, TypeError) as exc:
-        raise VLMResponseError(f"reply has no choices[0].message.content: {_short(data)}") from exc
+        message = choice["message"]
+    except (KeyError, IndexError, TypeError):
+        return Envelope(usage, problem=f"reply has no choices[0].message.content: {_short(data)}")
+    reason = choice.get("finish_reason") if isinstance(choice, dict) else None
+    refusal = message.get("refusal") if isinstance(message, dict) else None
+    if isinstance(refusal, str) and refusal.strip():
+        return Envelope(usage, refusal=f"message.refusal: {_short(refusal)}")
+    if reason == "content_filter":
+        return Envelope(
+            usage, refusal="finish_reason 'content_filter': the provider's content filter withheld the reply"
+        )
+    text = message.get("content") if isinstance(message, dict) else None
+    if reason == "length":
+        return Envelope(
+            usage,
+            truncated=True,
+            problem="cut off at the output limit (finish_reason 'length': raise provider.max_tokens)",
+        )
     if not isinstance(text, str) or not text.strip():
-        reason = choice.get("finish_reason") if isinstance(choice, dict) else None
-        hint = " (finish_reason 'length': raise provider.max_tokens)" if reason == "length" else ""
-        raise VLMResponseError(f"reply has no message content{hint}: {_short(data)}")
-    return text, _usage(data, "prompt_tokens", "completion_tokens")
+        return Envelope(usage, problem=f"reply has no message content: {_short(data)}")
+    return Envelope(usage, text)
 
 
-def parse_anthropic(data: Any) -> tuple[str, Usage]:
-    """Text and usage of a Messages reply; raises when there is no text block."""
+def read_anthropic(data: Any) -> Envelope:
+    """A Messages reply: usage, then its text blocks (thinking and tool-use blocks are not text)."""
+    usage = _usage(data, "input_tokens", "output_tokens")
     try:
         blocks = data["content"]
         text = "".join(b.get("text", "") for b in blocks if b.get("type") == "text")
-    except (KeyError, TypeError, AttributeError) as exc:
-        raise VLMResponseError(f"reply has no content blocks: {_short(data)}") from exc
-    if not text.strip():
-        hint = (
-            " (stop_reason 'max_tokens': raise provider.max_tokens)" if data.get("stop_reason") == "max_tokens" else ""
+    except (KeyError, TypeError, AttributeError):
+        return Envelope(usage, problem=f"reply has no content blocks: {_short(data)}")
+    stop = data.get("stop_reason")
+    if stop == "refusal":
+        said = f": {_short(text.strip())}" if text.strip() else ""
+        return Envelope(usage, refusal=f"stop_reason 'refusal'{said}")
+    if stop == "max_tokens":
+        return Envelope(
+            usage,
+            truncated=True,
+            problem="cut off at the output limit (stop_reason 'max_tokens': raise provider.max_tokens)",
         )
-        raise VLMResponseError(f"reply has no text content{hint}: {_short(data)}")
-    return text, _usage(data, "input_tokens", "output_tokens")
+    if not text.strip():
+        kinds = sorted({str(b.get("type")) for b in blocks if isinstance(b, dict)})
+        return Envelope(usage, problem=f"reply has no text content (blocks: {kinds}): {_short(data)}")
+    return Envelope(usage, text)
 
 
-def _usage(data: dict[str, Any], inp: str, out: str) -> Usage:
-    usage = data.get("usage")
+def _usage(data: Any, inp: str, out: str) -> Usage | None:
+    usage = data.get("usage") if isinstance(data, dict) else None
     if not isinstance(usage, dict):
-        usage = {}
+        return None
     try:
         return Usage(int(usage.get(inp, 0) or 0), int(usage.get(out, 0) or 0))
     except (TypeError, ValueError):
-        return Usage()
+        return None
 
 
 def extract_json(text: str) -> Any:

@@ -309,7 +309,9 @@ def _translate(cause: BaseException, provider: str, model: str) -> PwRayError:
     # the client's messages start with the provider: say it once, with the model
     reason = one_line(str(cause)).removeprefix(f"{where}: ").removeprefix(f"{provider}: ")
     if isinstance(cause, VLMError):
-        return type(cause)(f"{where}: {reason}", status=cause.status)
+        translated = type(cause)(f"{where}: {reason}", status=cause.status)
+        translated.__dict__.update({k: v for k, v in vars(cause).items() if k != "status"})  # e.g. a refusal's bill
+        return translated
     if isinstance(cause, PwRayError):
         return type(cause)(f"{where}: {reason}")
     return VLMWorkerError(f"{where}: the worker raised {type(cause).__name__}: {reason}")

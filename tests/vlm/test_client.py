@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 import pytest
+from anthropic._constants import ANTHROPIC_API_VERSION
 
 from pw_ray.config import Price, ProviderConfig
 from pw_ray.errors import VLMRequestError, VLMResponseError, VLMRetryError
@@ -18,7 +19,7 @@ from pw_ray.vlm.client import VLMClient
 from pw_ray.vlm.messages import Image, Prompt, extract_json
 from pw_ray.world.imaging import encode_png
 
-from .server import LoopbackServer, Scripted
+from .server import LoopbackServer, Scripted, anthropic_reply, openai_reply
 
 KEY = "sk-test-SECRET-4c0ffee"
 PNG = encode_png(np.zeros((8, 8, 3), np.uint8))
@@ -87,7 +88,8 @@ def test_anthropic_request_body_and_headers(server: LoopbackServer) -> None:
     reply = call(provider(server, api="anthropic"))
     (arrival,) = server.arrivals
     assert arrival.path == "/v1/messages"
-    assert arrival.headers["x-api-key"] == KEY and arrival.headers["anthropic-version"] == "2023-06-01"
+    # the version the installed anthropic SDK sends: pw_ray keeps up with it
+    assert arrival.headers["x-api-key"] == KEY and arrival.headers["anthropic-version"] == ANTHROPIC_API_VERSION
     assert "authorization" not in {k.lower() for k in arrival.headers}
     body = arrival.body
     blocks = body["messages"][0]["content"]
@@ -325,7 +327,24 @@ def test_a_reference_image_the_provider_refuses_is_refused_naming_the_record_and
         ({"temperature": 0.0}, "gpt-5.4", "accept only the default temperature"),
         ({"temperature": 0.0}, "o4-mini", "accept only the default temperature"),
         ({"reasoning_effort": "low"}, "gpt-4o", "not a reasoning model"),
-        ({"api": "anthropic", "temperature": 1.5}, "claude-sonnet-4-5", "Anthropic accepts 0 to 1"),
+        # under the current anthropic-version no model takes sampling parameters; under the old
+        # one, Claude 4.6 and earlier do (0 to 1) and later models answer 400
+        ({"api": "anthropic", "temperature": 0.0}, "claude-sonnet-5-6", "accepts no sampling parameters"),
+        ({"api": "anthropic", "temperature": 0.0}, "claude-sonnet-4-5", "accepts no sampling parameters"),
+        (
+            {"api": "anthropic", "anthropic_version": "2023-06-01", "temperature": 0.0},
+            "claude-opus-4-8",
+            "accepts no sampling parameters",
+        ),
+        (
+            {"api": "anthropic", "anthropic_version": "2023-06-01", "temperature": 1.5},
+            "claude-sonnet-4-5",
+            "Anthropic accepts 0 to 1",
+        ),
+        ({"dialect": "gemini", "reasoning_effort": "none"}, "gemini-3.8-flash", "cannot turn thinking off"),
+        ({"dialect": "zhipu", "extra_body": {"thinking": {"type": "on"}}}, "glm-4.5v", "enabled.*disabled"),
+        ({"dialect": "zhipu", "extra_body": {"guided_json": {}}}, "glm-4.5v", "not a documented zhipu request field"),
+        ({"extra_body": {"temperature": 0.5}}, "gpt-5.5", "not a documented openai request field"),
         ({"api": "anthropic", "reasoning_effort": "low"}, "claude-sonnet-4-5", "has no reasoning_effort"),
         ({"dialect": "gemini", "reasoning_effort": "xhigh"}, "gemini-2.5-flash", "accepts none, low, medium, high"),
         ({"api": "anthropic", "max_images_per_request": 150}, "claude-sonnet-4-5", "at most 100 images"),
@@ -339,7 +358,8 @@ def test_options_a_model_rejects_fail_before_any_call(cfg: dict[str, object], mo
     with pytest.raises(ConfigError, match=message):
         check_options(provider, model)
     # the defaults suit every family
-    check_options(ProviderConfig.model_validate({"api_key_env": "", "api": provider.api}), model)
+    defaults = {"api_key_env": "", "api": provider.api, "dialect": provider.dialect}
+    check_options(ProviderConfig.model_validate(defaults), model)
 
 
 def test_strict_schemas_are_checked_before_sending() -> None:
@@ -354,3 +374,123 @@ def test_strict_schemas_are_checked_before_sending() -> None:
     nested["required"] = ["answer"]
     with pytest.raises(ConfigError, match=r"at answer: strict mode needs every property required, not \['a'\]"):
         check_strict_schema(nested, "x")
+
+
+class _CountingLimiter:
+    """A limiter that admits at once and records what each release says was used."""
+
+    def __init__(self) -> None:
+        self.released: list[int | None] = []
+
+    async def acquire(self, tokens: int) -> int:
+        return len(self.released)
+
+    async def release(self, gid: int, used_tokens: int | None = None, headers: object = None) -> None:
+        self.released.append(used_tokens)
+
+    async def pause(self, seconds: float) -> None:
+        pass
+
+
+def test_a_billed_reply_without_usable_content_is_charged_everywhere(server: LoopbackServer) -> None:
+    """Cut off at max_tokens twice: retried once with the hint, then an abstention whose tokens
+    and cost are in the reply, the ledger and the limiter's accounting."""
+    from pw_ray.agents.vlm import VLMBackend
+    from pw_ray.vlm.client import TRUNCATED_HINT
+
+    cut = openai_reply(None, finish_reason="length", usage=(500, 1024))
+    server.script(Scripted(200, cut), Scripted(200, cut))
+    cfg = provider(server, prices={"m1": Price(input=2.0, output=8.0)})
+    limiter = _CountingLimiter()
+
+    async def go() -> object:
+        client = VLMClient(cfg, {"m1": limiter})
+        try:
+            backend = VLMBackend(cfg, client.complete)
+            assert await backend.ask("q", PROMPT, "m1") is None  # an abstention, not an exception
+            return backend.take("q")
+        finally:
+            await client.aclose()
+
+    ledger = asyncio.run(go())
+    assert len(server.arrivals) == 2  # max_retries is 3: truncation is retried once only
+    sent = [[p["text"] for p in a.body["messages"][1]["content"] if p["type"] == "text"] for a in server.arrivals]
+    assert TRUNCATED_HINT not in sent[0] and sent[1][-1] == TRUNCATED_HINT
+    assert limiter.released == [1524, 1524]
+    assert (ledger.input_tokens, ledger.output_tokens) == (1000, 2048)  # type: ignore[attr-defined]
+    assert ledger.cost == pytest.approx((1000 * 2 + 2048 * 8) / 1e6)  # type: ignore[attr-defined]
+    assert (ledger.calls, ledger.unusable_replies, ledger.invalid_replies) == (1, 2, 1)  # type: ignore[attr-defined]
+
+
+def test_a_truncated_reply_read_on_the_retry_charges_both_attempts(server: LoopbackServer) -> None:
+    server.script(Scripted(200, openai_reply(None, finish_reason="length", usage=(500, 1024))))
+    reply = call(provider(server))
+    assert len(server.arrivals) == 2 and reply.text and not reply.unreadable  # type: ignore[attr-defined]
+    assert reply.usage.input_tokens == 620 and reply.unusable == 1  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize(
+    ("api", "body", "reason"),
+    [
+        ("openai", openai_reply(None, refusal="I can't help with that."), "message.refusal: I can't help with that."),
+        ("openai", openai_reply("", finish_reason="content_filter"), "finish_reason 'content_filter'"),
+        (
+            "anthropic",
+            anthropic_reply([{"type": "text", "text": "No."}], stop_reason="refusal"),
+            "stop_reason 'refusal': No.",
+        ),
+    ],
+    ids=["openai-refusal", "openai-content-filter", "anthropic-refusal"],
+)
+def test_a_refusal_is_named_billed_and_never_retried(
+    server: LoopbackServer, api: str, body: dict[str, object], reason: str
+) -> None:
+    from pw_ray.agents.vlm import VLMBackend
+    from pw_ray.errors import VLMRefusal
+
+    server.script(*[Scripted(200, body)] * 4)
+    cfg = provider(server, api=api, prices={"m1": Price(input=1.0, output=1.0)})
+    with pytest.raises(VLMRefusal) as info:
+        call(cfg)
+    assert len(server.arrivals) == 1  # deterministic: asking again would be refused again
+    assert reason in str(info.value) and "\n" not in str(info.value)
+    assert info.value.reply.usage.input_tokens == 120 and info.value.reply.cost == pytest.approx(150 / 1e6)
+
+    async def ask() -> object:
+        client = VLMClient(cfg)
+        try:
+            backend = VLMBackend(cfg, client.complete)
+            assert await backend.ask("q", PROMPT, "m1") is None  # the agents abstain
+            return backend.take("q")
+        finally:
+            await client.aclose()
+
+    ledger = asyncio.run(ask())
+    assert len(server.arrivals) == 2  # one more request, no repair after a refusal
+    assert (ledger.calls, ledger.refusals, ledger.invalid_replies, ledger.input_tokens) == (1, 1, 0, 120)  # type: ignore[attr-defined]
+    assert ledger.unusable_replies == 1  # type: ignore[attr-defined]
+
+
+def test_thinking_and_tool_use_blocks_are_not_the_answer(server: LoopbackServer) -> None:
+    thinking = {"type": "thinking", "thinking": '{"answer": "straw"}', "signature": "sig"}
+    tool = {"type": "tool_use", "id": "toolu_1", "name": "look", "input": {}}
+    text = {"type": "text", "text": '{"answer": "pencil"}'}
+    server.script(Scripted(200, anthropic_reply([thinking, text])))
+    assert extract_json(call(provider(server, api="anthropic")).text) == {"answer": "pencil"}  # type: ignore[attr-defined]
+    server.script(*[Scripted(200, anthropic_reply([thinking, tool]))] * 2)
+    reply = call(provider(server, api="anthropic", max_retries=1))
+    assert "no text content (blocks: ['thinking', 'tool_use'])" in reply.unreadable  # type: ignore[attr-defined]
+    assert reply.usage.input_tokens == 240 and reply.unusable == 2  # type: ignore[attr-defined]
+
+
+def test_a_request_over_the_services_size_limit_is_refused_before_sending(server: LoopbackServer) -> None:
+    # noise does not compress: nine 1200x900 PNGs of about 4.3 MB of base64 each (under Anthropic's
+    # 5 MB per image) make a body over its 32 MB per request
+    noise = np.random.default_rng(0).integers(0, 256, (900, 1200, 3), dtype=np.uint8)
+    big = Image("noise", encode_png(noise))
+    prompt = Prompt("s", ("Question: which?", *(big,) * 9))
+    with pytest.raises(VLMRequestError, match=r"the request is \d+ bytes; anthropic accepts at most 33554432 bytes"):
+        call(provider(server, api="anthropic"), prompt)
+    assert server.arrivals == []
+    call(provider(server, api="anthropic"), Prompt("s", ("Question: which?", *(big,) * 7)))  # under it: sent
+    assert len(server.arrivals) == 1

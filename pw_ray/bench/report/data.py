@@ -35,6 +35,8 @@ COLUMNS = (
     "input_tokens",
     "output_tokens",
     "rate_limited",
+    "unusable_replies",
+    "refusals",
     "cost",
     "renders",
     "candidates",
