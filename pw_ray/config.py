@@ -17,6 +17,10 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from pw_ray.errors import ConfigError
 from pw_ray.world.observation import Channel
 
+#: The ``anthropic-version`` header the current anthropic SDK sends (``_constants.py``; the SDK
+#: range is pinned in pyproject's test extras and checked by tests/vlm/test_sdk_types.py).
+ANTHROPIC_API_VERSION = "2026-10-21"
+
 #: The largest frame a renderer can draw: every scene is built with an offscreen buffer of at
 #: least this size (``world/scene.py``), and MuJoCo cannot render beyond its buffer.
 MAX_RENDER_WIDTH, MAX_RENDER_HEIGHT = 1280, 960
@@ -249,11 +253,12 @@ class ProviderConfig(_Section):
     """Provider id; the cluster-wide rate limit is shared per (name, model)."""
     api: Literal["openai", "anthropic"] = "openai"
     """Wire format: OpenAI-compatible Chat Completions (OpenAI, vLLM, SGLang, Gemini) or Anthropic Messages."""
-    dialect: Literal["openai", "openai-compatible", "gemini", "anthropic"] | None = None
+    dialect: Literal["openai", "openai-compatible", "gemini", "zhipu", "anthropic"] | None = None
     """Which service's request rules apply (see docs/vlm.md): ``openai`` (api.openai.com:
     ``max_completion_tokens``, reasoning-model rules), ``openai-compatible`` (vLLM, SGLang:
-    ``max_tokens``), ``gemini`` (Gemini's OpenAI endpoint), ``anthropic``. Unset: ``openai`` for
-    ``api: openai``, ``anthropic`` for ``api: anthropic``."""
+    ``max_tokens``), ``gemini`` (Gemini's OpenAI endpoint), ``zhipu`` (Zhipu's OpenAI-compatible
+    API for GLM), ``anthropic``. Unset: ``openai`` for ``api: openai``, ``anthropic`` for
+    ``api: anthropic``."""
     base_url: str = "https://api.openai.com/v1"
     """API root; requests go to ``{base_url}/chat/completions`` or ``{base_url}/messages``."""
     api_key_env: str = "OPENAI_API_KEY"
@@ -301,8 +306,13 @@ class ProviderConfig(_Section):
     """Length of the rate-limit window (requests and tokens per window of this length)."""
     max_images_per_request: int = Field(16, ge=2)
     """Larger frontiers are ranked in chunks, then the chunk winners in a final call."""
-    anthropic_version: str = "2023-06-01"
-    """``anthropic-version`` header."""
+    anthropic_version: str = ANTHROPIC_API_VERSION
+    """``anthropic-version`` header: by default the version the current anthropic SDK sends, under
+    which no model takes ``temperature``; an older one (``2023-06-01``) lets Claude 4.6 and
+    earlier take it."""
+    extra_body: dict[str, Any] = Field(default_factory=dict)
+    """Provider-specific request fields sent as they are (e.g. GLM's ``thinking``); only the
+    fields docs/vlm.md lists for the dialect are accepted, never one pw_ray sets itself."""
     workers: int = Field(2, ge=1)
     """VLM worker actors (I/O bound; no CPU reserved) the agents send their calls through."""
     prices: dict[str, Price] = Field(default_factory=dict)

@@ -1,6 +1,6 @@
 # A self-hosted OpenAI-compatible server, e.g. vLLM serving an open VLM (recipe: deploy/vllm.md):
 #   vllm serve Qwen/Qwen2.5-VL-7B-Instruct --port 8000 --limit-mm-per-prompt '{"image": 16}'
-# No key by default; vLLM takes max_tokens and response_format json_schema (guided decoding).
+# No key by default; vLLM takes max_tokens and response_format json_schema (structured outputs).
 # A self-hosted model has no per-token price: cost reads "unknown" unless you set one.
 provider:
   name: vllm

@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from pw_ray.config import ProviderConfig
+from pw_ray.config import ANTHROPIC_API_VERSION, ProviderConfig
 from pw_ray.errors import ConfigError
 
 #: OpenAI's reasoning models: the GPT-5 family and the o-series (o1, o3, o4-mini, ...). They take
@@ -20,13 +20,16 @@ OPENAI_REASONING = re.compile(r"^(o\d|gpt-5)")
 #: ``reasoning_effort`` values Gemini's OpenAI endpoint accepts ("Valid values are: high, low,
 #: medium, none"); Gemini 2.5 Pro cannot turn thinking off.
 GEMINI_EFFORTS = ("none", "low", "medium", "high")
+#: Gemini models that cannot turn thinking off: the Pro models and Gemini 3.8 Flash (Gemini's
+#: thinking guide: no minimal level on 3.8 Flash or 3.1 Pro).
+GEMINI_ALWAYS_THINKING = re.compile(r"pro|^gemini-3\.8-flash")
 #: Anthropic's accepted image media types (anthropic-sdk-python, Base64ImageSourceParam).
 ANTHROPIC_MEDIA_TYPES = ("image/jpeg", "image/png", "image/gif", "image/webp")
 
 
 @dataclass(frozen=True)
-class ImageLimits:
-    """Documented per-request image limits of a service (``None``: not documented / server-set)."""
+class Limits:
+    """Documented per-request limits of a service (``None``: not documented / server-set)."""
 
     max_images: int | None = None
     max_image_bytes: int | None = None
@@ -37,26 +40,71 @@ class ImageLimits:
     many_images: int | None = None
     """Above this many images per request, ``many_side_px`` replaces ``max_side_px``."""
     many_side_px: int | None = None
+    max_request_bytes: int | None = None
+    """The whole JSON body."""
 
 
 MB = 1024 * 1024
-LIMITS: dict[str, ImageLimits] = {
+LIMITS: dict[str, Limits] = {
     # platform.openai.com/docs/guides/images-vision, "Image input requirements"
-    "openai": ImageLimits(max_images=500, max_image_bytes=20 * MB, max_total_bytes=50 * MB),
+    "openai": Limits(max_images=500, max_image_bytes=20 * MB, max_total_bytes=50 * MB),
     # ai.google.dev/gemini-api/docs/image-understanding: 3,600 images a request, inline data up to
     # a 20 MB request
-    "gemini": ImageLimits(max_images=3600, max_total_bytes=20 * MB),
-    # platform.claude.com/docs/en/build-with-claude/vision, "General limits"
-    "anthropic": ImageLimits(
-        max_images=100, max_image_bytes=5 * MB, max_side_px=8000, many_images=20, many_side_px=2000
+    "gemini": Limits(max_images=3600, max_total_bytes=20 * MB, max_request_bytes=20 * MB),
+    # platform.claude.com/docs/en/build-with-claude/vision, "General limits"; the API overview,
+    # "Request size limits": 32 MB for the Messages API (a 413 request_too_large from Cloudflare)
+    "anthropic": Limits(
+        max_images=100,
+        max_image_bytes=5 * MB,
+        max_side_px=8000,
+        many_images=20,
+        many_side_px=2000,
+        max_request_bytes=32 * MB,
     ),
     # vLLM: the server's --limit-mm-per-prompt decides (deploy/vllm.md sets it)
-    "openai-compatible": ImageLimits(),
+    "openai-compatible": Limits(),
+    # Zhipu's BigModel API documents no per-request image limits for GLM-4.5V
+    "zhipu": Limits(),
+}
+
+#: Under the current ``anthropic-version`` no model takes ``temperature`` or ``top_p``.
+ANTHROPIC_VERSION = ANTHROPIC_API_VERSION
+#: The first Anthropic models that refuse sampling parameters under any API version: those after
+#: Claude Opus 4.6 (Opus 4.7 and 4.8 answer 400 to ``temperature``; reports in docs/vlm.md).
+ANTHROPIC_LAST_SAMPLING = (4, 6)
+_CLAUDE_VERSION = re.compile(r"^claude-[a-z]+-(\d+)(?:-(\d))?(?:-\d{8})?$")
+
+#: Provider-specific request fields a preset may add (``provider.extra_body``), per dialect, each
+#: documented by its service (docs/vlm.md). Fields pw_ray itself sets are never among them.
+EXTRA_FIELDS: dict[str, frozenset[str]] = {
+    # openai-python completion_create_params.py: fields pw_ray does not set itself
+    "openai": frozenset({"service_tier", "verbosity", "seed", "store", "metadata", "safety_identifier", "user"}),
+    # ai.google.dev/gemini-api/docs/openai: Gemini's own options go in a nested extra_body
+    "gemini": frozenset({"extra_body", "seed", "top_p", "stop"}),
+    # docs.vllm.ai, OpenAI-Compatible Server, "Extra Parameters" (sampling and chat template)
+    "openai-compatible": frozenset(
+        {"top_p", "top_k", "min_p", "repetition_penalty", "seed", "min_tokens", "chat_template_kwargs"}
+    ),
+    # docs.bigmodel.cn, chat completions: thinking.type enabled | disabled, sampling switches
+    "zhipu": frozenset({"thinking", "top_p", "do_sample", "user_id", "request_id"}),
+    # anthropic-sdk-python message_create_params.py
+    "anthropic": frozenset({"thinking", "service_tier", "metadata", "inference_geo"}),
 }
 
 
 def is_openai_reasoning(model: str) -> bool:
     return bool(OPENAI_REASONING.match(model))
+
+
+def anthropic_takes_sampling(model: str, version: str) -> bool:
+    """Whether an Anthropic model accepts ``temperature`` under ``anthropic-version`` ``version``:
+    not under the current version, not on models after Claude 4.6, and not on ids it cannot read."""
+    if version >= ANTHROPIC_VERSION:
+        return False
+    match = _CLAUDE_VERSION.match(model)
+    if match is None:
+        return False
+    return (int(match.group(1)), int(match.group(2) or 0)) <= ANTHROPIC_LAST_SAMPLING
 
 
 def check_options(cfg: ProviderConfig, model: str) -> None:
@@ -81,19 +129,50 @@ def check_options(cfg: ProviderConfig, model: str) -> None:
                 f"{where}: provider.reasoning_effort = {cfg.reasoning_effort!r}; Gemini's OpenAI endpoint "
                 f"accepts {', '.join(GEMINI_EFFORTS)}"
             )
-        if cfg.reasoning_effort == "none" and "pro" in model:
-            raise ConfigError(f"{where}: Gemini Pro models cannot turn thinking off (reasoning_effort 'none')")
+        if cfg.reasoning_effort == "none" and GEMINI_ALWAYS_THINKING.search(model):
+            raise ConfigError(f"{where}: this Gemini model cannot turn thinking off (reasoning_effort 'none')")
     elif dialect == "anthropic":
+        if cfg.temperature is not None and not anthropic_takes_sampling(model, cfg.anthropic_version):
+            raise ConfigError(
+                f"{where}: provider.temperature is set, but under anthropic-version {cfg.anthropic_version} this "
+                "model accepts no sampling parameters (the API answers 400); remove provider.temperature"
+            )
         if cfg.temperature is not None and cfg.temperature > 1.0:
             raise ConfigError(f"{where}: provider.temperature = {cfg.temperature:g}; Anthropic accepts 0 to 1")
         if cfg.reasoning_effort is not None:
             raise ConfigError(f"{where}: the Anthropic Messages API has no reasoning_effort; remove it")
+    elif dialect == "zhipu":
+        if cfg.temperature is not None and not 0.0 < cfg.temperature <= 1.0:
+            raise ConfigError(f"{where}: provider.temperature = {cfg.temperature:g}; Zhipu accepts (0, 1]")
+        if cfg.reasoning_effort is not None:
+            raise ConfigError(f"{where}: Zhipu's API has no reasoning_effort; use provider.extra_body.thinking")
+    check_extra_body(cfg)
     limit = LIMITS[dialect].max_images
     if limit is not None and cfg.max_images_per_request > limit:
         raise ConfigError(
             f"provider {cfg.name!r}: provider.max_images_per_request = {cfg.max_images_per_request}, but "
             f"{dialect} accepts at most {limit} images per request"
         )
+
+
+def check_extra_body(cfg: ProviderConfig) -> None:
+    """Refuse ``provider.extra_body`` fields the dialect's service does not document."""
+    dialect = cfg.effective_dialect
+    known = EXTRA_FIELDS[dialect]
+    for key, value in cfg.extra_body.items():
+        if key not in known:
+            raise ConfigError(
+                f"provider {cfg.name!r}: provider.extra_body.{key} is not a documented {dialect} request field "
+                f"pw_ray leaves to presets (accepted: {', '.join(sorted(known))})"
+            )
+        if (
+            dialect == "zhipu"
+            and key == "thinking"
+            and (not isinstance(value, dict) or set(value) != {"type"} or value["type"] not in ("enabled", "disabled"))
+        ):
+            raise ConfigError(
+                f"provider {cfg.name!r}: provider.extra_body.thinking must be {{type: enabled}} or {{type: disabled}}"
+            )
 
 
 def check_strict_schema(schema: dict[str, Any], name: str) -> None:

@@ -26,61 +26,26 @@ from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
+from anthropic.types import Message
+from openai.types.chat import ChatCompletion
 from PIL import Image as PILImage
+from typing_extensions import get_type_hints
 
-DIALECTS = ("openai", "gemini", "openai-compatible", "anthropic")
+from tests.vlm.sdk_types import REQUEST_TYPES, problems
+
+DIALECTS = ("openai", "gemini", "openai-compatible", "zhipu", "anthropic")
 MB = 1024 * 1024
 
 # -- what each service accepts (sources: docs/vlm.md) ---------------------------------------------
 
-#: Chat Completions request fields (openai-python, src/openai/types/chat/completion_create_params.py).
-OPENAI_FIELDS = frozenset(
-    [
-        "messages",
-        "model",
-        "audio",
-        "frequency_penalty",
-        "function_call",
-        "functions",
-        "logit_bias",
-        "logprobs",
-        "max_completion_tokens",
-        "max_tokens",
-        "metadata",
-        "modalities",
-        "moderation",
-        "n",
-        "parallel_tool_calls",
-        "prediction",
-        "presence_penalty",
-        "prompt_cache_key",
-        "prompt_cache_options",
-        "prompt_cache_retention",
-        "reasoning_effort",
-        "response_format",
-        "safety_identifier",
-        "seed",
-        "service_tier",
-        "stop",
-        "store",
-        "stream",
-        "stream_options",
-        "temperature",
-        "tool_choice",
-        "tools",
-        "top_logprobs",
-        "top_p",
-        "user",
-        "verbosity",
-        "web_search_options",
-    ]
-)
-#: vLLM's extra sampling and guided-decoding fields (docs.vllm.ai, OpenAI-Compatible Server, "Extra Parameters").
+#: Chat Completions request fields: the openai SDK's own request type is the list.
+OPENAI_FIELDS = frozenset(get_type_hints(REQUEST_TYPES["openai"]))
+#: vLLM's extra sampling and structured-output fields (docs.vllm.ai, OpenAI-Compatible Server,
+#: "Extra Parameters"; the guided_* fields were removed in favour of structured_outputs).
 VLLM_FIELDS = OPENAI_FIELDS | frozenset(
     [
         "best_of", "use_beam_search", "top_k", "min_p", "repetition_penalty", "length_penalty", "min_tokens",
-        "skip_special_tokens", "guided_json", "guided_regex", "guided_choice", "guided_grammar",
-        "structured_outputs", "chat_template_kwargs", "add_generation_prompt", "echo",
+        "skip_special_tokens", "structured_outputs", "chat_template_kwargs", "add_generation_prompt", "echo",
     ]
 )  # fmt: skip
 #: The fields Gemini's OpenAI compatibility page documents for chat completions.
@@ -106,35 +71,25 @@ GEMINI_FIELDS = frozenset(
         "extra_body",
     ]
 )
-#: Messages request fields (anthropic-sdk-python, src/anthropic/types/message_create_params.py).
-ANTHROPIC_FIELDS = frozenset(
-    [
-        "model",
-        "max_tokens",
-        "messages",
-        "cache_control",
-        "container",
-        "inference_geo",
-        "metadata",
-        "output_config",
-        "service_tier",
-        "stop_sequences",
-        "system",
-        "temperature",
-        "thinking",
-        "tool_choice",
-        "tools",
-        "top_k",
-        "top_p",
-        "stream",
-    ]
-)
+#: Zhipu's chat completions (docs.bigmodel.cn): the OpenAI fields it documents, plus its own.
+ZHIPU_FIELDS = frozenset(
+    ["model", "messages", "max_tokens", "temperature", "top_p", "stream", "stop", "tools", "tool_choice",
+     "response_format", "thinking", "do_sample", "request_id", "user_id"]
+)  # fmt: skip
+#: Messages request fields: the anthropic SDK's own request type is the list.
+ANTHROPIC_FIELDS = frozenset(get_type_hints(REQUEST_TYPES["anthropic"]))
+#: Sampling fields the current SDK no longer declares: the API takes them only under an older
+#: anthropic-version, and only from models up to Claude 4.6 (docs/vlm.md).
+ANTHROPIC_SAMPLING = ("temperature", "top_p", "top_k")
+ANTHROPIC_CURRENT = "2026-10-21"
+CLAUDE_VERSION = re.compile(r"^claude-[a-z]+-(\d+)(?:-(\d))?(?:-\d{8})?$")
 OPENAI_REASONING = re.compile(r"^(o\d|gpt-5)")
 OPENAI_EFFORTS = ("none", "minimal", "low", "medium", "high", "xhigh")
 GEMINI_EFFORTS = ("none", "low", "medium", "high")
+GEMINI_ALWAYS_THINKING = re.compile(r"pro|^gemini-3\.8-flash")
 DATA_URL = re.compile(r"^data:(image/(?:png|jpeg|webp|gif));base64,(.*)$", re.S)
 ANTHROPIC_MEDIA = ("image/jpeg", "image/png", "image/gif", "image/webp")
-ANTHROPIC_VERSIONS = ("2023-06-01", "2023-01-01")
+ANTHROPIC_VERSIONS = ("2023-06-01", "2023-01-01", ANTHROPIC_CURRENT)
 PIL_MIME = {"PNG": "image/png", "JPEG": "image/jpeg", "GIF": "image/gif", "WEBP": "image/webp"}
 
 
@@ -165,6 +120,11 @@ def _vllm_error(message: str, status: int = 400) -> Rejected:
     )
 
 
+def _zhipu_error(message: str, status: int = 400) -> Rejected:
+    # Zhipu's error object: a numeric code as text and a message (docs.bigmodel.cn, error codes)
+    return Rejected(status, {"error": {"code": "1210", "message": message}})
+
+
 def _anthropic_error(message: str, kind: str = "invalid_request_error", status: int = 400) -> Rejected:
     return Rejected(status, {"type": "error", "error": {"type": kind, "message": message}})
 
@@ -187,7 +147,7 @@ def _decode_image(data: str, err: Callable[[str], Rejected], where: str) -> tupl
 
 def check_chat(body: Any, headers: dict[str, str], dialect: str, api_key: str | None, max_images: int) -> list[str]:
     """Raise :class:`Rejected` for what ``dialect``'s service rejects; return the fields it ignores."""
-    err = {"openai": _openai_error, "gemini": _gemini_error}.get(dialect, _vllm_error)
+    err = {"openai": _openai_error, "gemini": _gemini_error, "zhipu": _zhipu_error}.get(dialect, _vllm_error)
     auth = headers.get("authorization", "")
     if api_key is not None and auth != f"Bearer {api_key}":
         if dialect == "openai":
@@ -198,7 +158,7 @@ def check_chat(body: Any, headers: dict[str, str], dialect: str, api_key: str | 
             raise _openai_error("We could not parse the JSON body of your request.")
         raise err("Invalid JSON payload received.")
     ignored: list[str] = []
-    known = {"openai": OPENAI_FIELDS, "gemini": GEMINI_FIELDS}.get(dialect)
+    known = {"openai": OPENAI_FIELDS, "gemini": GEMINI_FIELDS, "zhipu": ZHIPU_FIELDS}.get(dialect)
     for name in body:
         if known is not None and name not in known:
             if dialect == "openai":
@@ -251,11 +211,36 @@ def check_chat(body: Any, headers: dict[str, str], dialect: str, api_key: str | 
         if dialect == "gemini":
             if effort not in GEMINI_EFFORTS:
                 raise err(f"Invalid reasoning_effort: {effort}. Valid values are: high, low, medium, none")
-            if effort == "none" and "pro" in model:
+            if effort == "none" and GEMINI_ALWAYS_THINKING.search(model):
                 raise err("This model only works in thinking mode.")
+    if dialect == "zhipu":
+        _check_zhipu(body)
     _check_response_format(body.get("response_format"), dialect, err)
     _check_chat_messages(body.get("messages"), dialect, err, max_images)
+    # last, the SDK's request type over what the service shares with OpenAI (its own fields are
+    # the SDK's extra_body): whatever the documented rules above did not name
+    found = problems(body, dialect, extra=(set(body) - OPENAI_FIELDS) | set(ignored))
+    if found:
+        raise (
+            _openai_error(f"Invalid request: {found[0]}", found[0].split(":")[0], "invalid_value")
+            if dialect == "openai"
+            else err(f"Invalid request: {found[0]}")
+        )
     return ignored
+
+
+def _check_zhipu(body: dict[str, Any]) -> None:
+    """GLM's own rules (docs.bigmodel.cn, chat completions): temperature in (0, 1], thinking
+    enabled or disabled, response_format text or json_object only."""
+    t = body.get("temperature")
+    if t is not None and (not isinstance(t, (int, float)) or not 0 < t <= 1):
+        raise _zhipu_error("temperature must be in (0.0, 1.0]")
+    thinking = body.get("thinking")
+    if thinking is not None and (not isinstance(thinking, dict) or thinking.get("type") not in ("enabled", "disabled")):
+        raise _zhipu_error("thinking.type must be 'enabled' or 'disabled'")
+    fmt = body.get("response_format")
+    if fmt is not None and (not isinstance(fmt, dict) or fmt.get("type") not in ("text", "json_object")):
+        raise _zhipu_error("response_format.type must be 'text' or 'json_object'")
 
 
 def _check_response_format(fmt: Any, dialect: str, err: Callable[..., Rejected]) -> None:
@@ -402,9 +387,9 @@ def _check_image_url(spec: Any, where: str, dialect: str, err: Callable[..., Rej
         raise err(
             f"Invalid JSON payload received. Unknown name \"{extra[0]}\" at '{where}.image_url': Cannot find field."
         )
-    if "detail" in spec and spec["detail"] not in ("auto", "low", "high"):
+    if "detail" in spec and spec["detail"] not in ("auto", "low", "high", "original"):
         raise _openai_error(
-            f"Invalid value: '{spec['detail']}'. Supported values are: 'auto', 'low', and 'high'.",
+            f"Invalid value: '{spec['detail']}'. Supported values are: 'auto', 'low', 'high', and 'original'.",
             f"{where}.image_url.detail",
             "invalid_value",
         )
@@ -451,7 +436,12 @@ def check_messages(body: Any, headers: dict[str, str], api_key: str | None) -> N
         raise _anthropic_error(f'anthropic-version: "{version}" is not a valid version')
     if not isinstance(body, dict):
         raise _anthropic_error("There was an issue with your request body: invalid JSON")
+    model = body.get("model")
     for name in body:
+        if name in ANTHROPIC_SAMPLING and version != ANTHROPIC_CURRENT and _claude_takes_sampling(model):
+            continue
+        if name in ANTHROPIC_SAMPLING and version != ANTHROPIC_CURRENT:
+            raise _anthropic_error(f"`{name}` is deprecated for this model.")
         if name not in ANTHROPIC_FIELDS:
             raise _anthropic_error(f"{name}: Extra inputs are not permitted")
     for name in ("model", "max_tokens", "messages"):
@@ -511,6 +501,15 @@ def check_messages(body: Any, headers: dict[str, str], api_key: str | None) -> N
             raise _anthropic_error(
                 f"{where}.image.source.base64.data: At least one of the image dimensions exceed max {which} size: {cap} pixels"
             )
+    # last, the SDK's request type: whatever the documented rules above did not name
+    found = problems(body, "anthropic", extra=ANTHROPIC_SAMPLING)
+    if found:
+        raise _anthropic_error(found[0])
+
+
+def _claude_takes_sampling(model: Any) -> bool:
+    match = CLAUDE_VERSION.match(model) if isinstance(model, str) else None
+    return match is not None and (int(match.group(1)), int(match.group(2) or 0)) <= (4, 6)
 
 
 def _check_anthropic_image(source: Any, where: str) -> tuple[int, int]:
@@ -605,6 +604,59 @@ def estimate_usage(body: Any) -> tuple[int, int]:
     return chars // 4 + 255 * images, 60
 
 
+def openai_reply(
+    content: str | None,
+    *,
+    model: str = "m",
+    finish_reason: str = "stop",
+    refusal: str | None = None,
+    usage: tuple[int, int] | None = (120, 30),
+) -> dict[str, Any]:
+    """A Chat Completions reply built by the openai SDK's own response model (``ChatCompletion``),
+    so its shape is the SDK's: refusals, content filters and truncation included."""
+    data: dict[str, Any] = {
+        "id": "chatcmpl-loopback",
+        "object": "chat.completion",
+        "created": int(time.time()),
+        "model": model,
+        "choices": [
+            {
+                "index": 0,
+                "message": {"role": "assistant", "content": content, "refusal": refusal},
+                "finish_reason": finish_reason,
+            }
+        ],
+    }
+    if usage is not None:
+        data["usage"] = {"prompt_tokens": usage[0], "completion_tokens": usage[1], "total_tokens": sum(usage)}
+    return ChatCompletion.model_validate(data).model_dump(mode="json", exclude_unset=True)
+
+
+def anthropic_reply(
+    content: list[dict[str, Any]],
+    *,
+    model: str = "m",
+    stop_reason: str = "end_turn",
+    usage: tuple[int, int] | None = (120, 30),
+) -> dict[str, Any]:
+    """A Messages reply built by the anthropic SDK's own response model (``Message``): text,
+    thinking and tool-use blocks, refusals and truncation in the SDK's shape."""
+    data: dict[str, Any] = {
+        "id": "msg_loopback",
+        "type": "message",
+        "role": "assistant",
+        "model": model,
+        "content": content,
+        "stop_reason": stop_reason,
+        "stop_sequence": None,
+        "usage": {"input_tokens": (usage or (0, 0))[0], "output_tokens": (usage or (0, 0))[1]},
+    }
+    dumped = Message.model_validate(data).model_dump(mode="json", exclude_unset=True)
+    if usage is None:
+        dumped.pop("usage")  # the SDK requires usage; a reply without it is the broken server's
+    return dumped
+
+
 @dataclass
 class Scripted:
     status: int = 200
@@ -674,7 +726,7 @@ class LoopbackServer:
                 headers = {k.lower(): v for k, v in self.headers.items()}
                 arrival = Arrival(time.time(), self.path, dict(self.headers), body)
                 try:
-                    arrival.ignored = server.check(self.path, body, headers)
+                    arrival.ignored = server.check(self.path, body, headers, len(raw))
                 except Rejected as exc:
                     arrival.status, arrival.rejected = exc.status, exc.body
                 with server.lock:
@@ -711,12 +763,15 @@ class LoopbackServer:
         self.httpd.daemon_threads = True
         self.thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
 
-    def check(self, path: str, body: Any, headers: dict[str, str]) -> list[str]:
-        """The emulated service's rules for one request: raise :class:`Rejected`, or return ignored fields."""
+    def check(self, path: str, body: Any, headers: dict[str, str], size: int = 0) -> list[str]:
+        """The emulated service's rules for one request of ``size`` bytes: raise :class:`Rejected`,
+        or return ignored fields."""
         dialect = self.dialect or ("anthropic" if path.endswith("/messages") else "openai-compatible")
         wanted = "/v1/messages" if dialect == "anthropic" else "/v1/chat/completions"
         if path != wanted:
             raise Rejected(404, {"error": {"message": f"Not found: {path}", "type": "not_found_error"}})
+        if dialect == "anthropic" and size > 32 * MB:  # answered by Cloudflare before the API
+            raise _anthropic_error("Request exceeds the maximum allowed number of bytes.", "request_too_large", 413)
         if dialect == "anthropic":
             check_messages(body, headers, self.api_key)
             return []
@@ -733,23 +788,8 @@ class LoopbackServer:
         inp, out = self.usage if self.usage is not None else estimate_usage(body)
         model = body.get("model", "") if isinstance(body, dict) else ""
         if path.endswith("/messages"):
-            return {
-                "id": "msg_loopback",
-                "type": "message",
-                "role": "assistant",
-                "model": model,
-                "content": [{"type": "text", "text": text}],
-                "stop_reason": "end_turn",
-                "usage": {"input_tokens": inp, "output_tokens": out},
-            }
-        return {
-            "id": "chatcmpl-loopback",
-            "object": "chat.completion",
-            "created": int(time.time()),
-            "model": model,
-            "choices": [{"index": 0, "message": {"role": "assistant", "content": text}, "finish_reason": "stop"}],
-            "usage": {"prompt_tokens": inp, "completion_tokens": out, "total_tokens": inp + out},
-        }
+            return anthropic_reply([{"type": "text", "text": text}], model=model, usage=(inp, out))
+        return openai_reply(text, model=model, usage=(inp, out))
 
     def script(self, *responses: Scripted) -> None:
         with self.lock:

@@ -45,7 +45,7 @@ CHEAP: dict[str, Any] = {
 def test_the_presets_are_package_data_and_load_from_any_directory(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    assert PRESETS == ["anthropic", "gemini", "openai", "vllm"]
+    assert PRESETS == ["anthropic", "gemini", "glm", "openai", "vllm"]
     monkeypatch.chdir(tmp_path)  # nothing is looked up in the current directory
     for name in PRESETS:
         preset = load_preset(name)

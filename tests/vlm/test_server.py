@@ -126,7 +126,7 @@ CASES: list[tuple[str, str, Break, int, str]] = [
         "gpt-5.5",
         lambda b: _image_part(b)["image_url"].update(detail="ultra"),
         400,
-        "'auto', 'low', and 'high'",
+        "'auto', 'low', 'high', and 'original'",
     ),
     ("openai", "gpt-5.5", lambda b: _image_part(b).update(type="picture"), 400, "Invalid value: 'picture'"),
     (
@@ -297,5 +297,6 @@ def test_vllm_ignores_what_it_does_not_know(servers: dict[str, LoopbackServer]) 
     vllm = servers["openai-compatible"]
     body = body_for("openai-compatible", "Qwen/Qwen2.5-VL-7B-Instruct")
     assert "max_tokens" in body and "detail" not in str(body)
+    # guided_json was removed from vLLM (structured outputs use response_format): ignored, like any unknown
     response = post(vllm, {**body, "guided_json": SCHEMA, "bogus": 1})
-    assert response.status_code == 200 and vllm.arrivals[-1].ignored == ["bogus"]
+    assert response.status_code == 200 and vllm.arrivals[-1].ignored == ["guided_json", "bogus"]
