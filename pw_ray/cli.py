@@ -192,6 +192,25 @@ def cmd_config_reference(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_providers_check(args: argparse.Namespace) -> int:
+    """Send one minimal request per model of a preset (default: every shipped preset) and say
+    whether the provider accepts it; run it before a paid benchmark."""
+    from pw_ray.vlm import check
+
+    config = RunConfig.from_yaml(args.config) if args.config else None
+    return check.run(args.preset, config, args.base_url, echo=lambda line: print(line, flush=True))
+
+
+def cmd_providers_list(args: argparse.Namespace) -> int:
+    """List the shipped provider presets: dialect, models, URL and whether the key variable is set."""
+    from pw_ray.vlm import check
+    from pw_ray.vlm.presets import preset_names
+
+    for name in preset_names():
+        print(check.describe(name))
+    return 0
+
+
 def _positive(text: str) -> int:
     try:
         value = int(text)
@@ -269,6 +288,28 @@ def build_parser() -> argparse.ArgumentParser:
 
     ref = sub.add_parser("config-reference", help=cmd_config_reference.__doc__)
     ref.set_defaults(func=cmd_config_reference)
+
+    providers = sub.add_parser("providers", help="list the provider presets, or check that a provider accepts requests")
+    providers_sub = providers.add_subparsers(dest="providers_command", required=True)
+    check = providers_sub.add_parser(
+        "check",
+        help=cmd_providers_check.__doc__,
+        description=cmd_providers_check.__doc__,
+        epilog="Exit status: 0 every request accepted (HTTP 2xx); 1 a provider refused a request or never "
+        "answered; 2 a preset could not be checked (its preflight failed: e.g. the key variable is unset) or "
+        "none was. Without PRESET and --config, a preset whose key variable is unset is skipped.",
+    )
+    check.add_argument(
+        "preset",
+        nargs="?",
+        help="a shipped preset name or a preset .yaml path (default: every shipped preset, "
+        "or with --config the model backends the config runs)",
+    )
+    check.add_argument("--config", help="RunConfig YAML whose provider section is merged over the preset")
+    check.add_argument("--base-url", help="send to this API root instead (a proxy, a self-hosted server)")
+    check.set_defaults(func=cmd_providers_check)
+    plist = providers_sub.add_parser("list", help=cmd_providers_list.__doc__)
+    plist.set_defaults(func=cmd_providers_list)
 
     tasks = sub.add_parser("tasks", help="list or export task records")
     tasks_sub = tasks.add_subparsers(dest="tasks_command", required=True)
