@@ -24,7 +24,7 @@ import httpx
 import numpy as np
 
 from pw_ray.config import ProviderConfig, RunConfig, validate
-from pw_ray.errors import ConfigError, VLMError, VLMRetryError, one_line
+from pw_ray.errors import ConfigError, PwRayError, VLMRetryError, one_line
 from pw_ray.vlm import retry
 from pw_ray.vlm.client import VLMClient
 from pw_ray.vlm.messages import Image, Prompt
@@ -201,12 +201,12 @@ async def _send(
 ) -> tuple[Verdict, str, float | None]:
     """One request: its verdict, its line, and the wait before one retry when it was a plain 429."""
     guard.allowed, guard.response = 1, None
-    error: VLMError | None = None
+    error: PwRayError | None = None
     try:
         await client.complete(prompt, model)
     except _Unsent:
         pass  # the first response decides; whatever the client wanted to retry is not sent
-    except VLMError as exc:
+    except PwRayError as exc:  # a reply the client refuses to use (a refusal, no text) may follow a 2xx
         error = exc
     message = _strip(one_line(error), cfg) if error else ""
     response = guard.response

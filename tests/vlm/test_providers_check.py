@@ -6,6 +6,7 @@ Parametrized over the shipped presets, so a new preset file is checked by being 
 
 from __future__ import annotations
 
+import asyncio
 import os
 from pathlib import Path
 
@@ -14,7 +15,8 @@ import pytest
 from pw_ray.cli import main
 from pw_ray.config import ProviderConfig
 from pw_ray.errors import ConfigError
-from pw_ray.vlm.check import MAX_TOKENS
+from pw_ray.vlm.check import MAX_TOKENS, _check_model, _Guard
+from pw_ray.vlm.client import VLMClient
 from pw_ray.vlm.presets import load_preset, preflight, preset_names
 
 from ..conftest import TEST_API_KEY
@@ -141,6 +143,31 @@ def test_a_reply_cut_short_by_the_one_token_limit_is_accepted_and_not_retried(
     assert status == 0
     assert ": accepted: " in lines[0] and lines[0].endswith("95 input + 1 output tokens, finish_reason length")
     assert len(server.arrivals) == 2
+
+
+@pytest.mark.parametrize("status", [200, 500])
+def test_whatever_the_clients_retry_policy_the_check_sends_one_request(status: int, keys: None) -> None:
+    # the client retries an unreadable 200 and a 500 when it may; the check's transport does not let it
+    empty = {"choices": [{"index": 0, "message": {"role": "assistant", "content": ""}, "finish_reason": "length"}]}
+    cfg = load_preset("openai").model_copy(update={"max_retries": 3, "max_tokens": MAX_TOKENS})
+    with _server(cfg) as server:
+        server.script(Scripted(status, empty if status == 200 else {"error": {"message": "boom"}}))
+        cfg = cfg.model_copy(update={"base_url": server.url})
+
+        async def one() -> tuple[str, str]:
+            guard = _Guard()
+            client = VLMClient(cfg, transport=guard)
+            try:
+                return await _check_model(client, guard, cfg, cfg.verifier_model)
+            finally:
+                await client.aclose()
+
+        verdict, detail = asyncio.run(one())
+    assert len(server.arrivals) == 1
+    if status == 200:
+        assert verdict == "accepted" and detail.endswith("finish_reason length")
+    else:
+        assert (verdict, detail) == ("rejected", "HTTP 500")
 
 
 def test_a_2xx_that_is_not_an_api_reply_accepted_nothing(keys: None, capsys: pytest.CaptureFixture[str]) -> None:
