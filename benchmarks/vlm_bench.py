@@ -7,14 +7,16 @@ number of arrivals in any window (must not exceed R).
 
 Part ``presets``: every shipped preset, pointed at the strict loopback server of its service
 (fixed latency, usage estimated from each request), answers the same built-in questions with
-each method. Printed per preset and method: requests, images and tokens per question (from the
-server's log and the results' accounting), rejected requests (must be 0), and the share of the
-preset's configured rate the run used: in its busiest window (requests and estimated tokens
-within any window_s, over requests_per_minute and tokens_per_minute; the limiter keeps these at
-most 1), and at its mean rate (over 1: a longer run at this pace would be throttled).
+each method. Printed per preset and method, per question: requests, images, input and output
+tokens, both as the server billed them (its log) and as the results counted them (the ledger),
+and whether the two agree; replies billed but unusable; rejected requests (must be 0); dollars
+where the models are priced (``--prices``: the shipped presets carry no prices, which change);
+and the busiest window_s's share of the preset's configured request and token rates (the
+limiter keeps both at most 1).
 
     python benchmarks/vlm_bench.py [--part all|limiter|presets] [--limit 100] [--window 10]
         [--latency 0.05] [--windows 3] [--questions 2] [--max-steps 4] [--preset-latency 0.2]
+        [--prices prices.yaml]
 """
 
 from __future__ import annotations
@@ -24,15 +26,17 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("LP_NUM_THREADS", "1")
 
 import ray
+import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' loopback server
 
 import pw_ray
-from pw_ray.config import ProviderConfig
+from pw_ray.config import Price, ProviderConfig
 from pw_ray.vlm.messages import Prompt
 from pw_ray.vlm.presets import load_preset, preset_names
 from pw_ray.vlm.worker import start_workers
@@ -78,15 +82,30 @@ def limiter_part(args: argparse.Namespace) -> None:
     )
 
 
+def _prices(path: str | None) -> dict[str, Any]:
+    """Per-model prices to add to every preset (the shipped presets carry none: prices change)."""
+    if path is None:
+        return {}
+    data = yaml.safe_load(Path(path).read_text()) or {}
+    return {model: Price.model_validate(price).model_dump() for model, price in data.items()}
+
+
 def presets_part(args: argparse.Namespace) -> None:
     tasks = [pw_ray.load_tasks("builtin:mini").by_id(q) for q in QUESTIONS[: args.questions]]
+    prices = _prices(args.prices)
     print(
         f"\n{len(tasks)} questions per method, server latency {args.preset_latency * 1000:.0f} ms, "
         f"search/active max_steps {args.max_steps}, renders 320x240, local simulator, usage estimated by the server"
     )
+    print(
+        "per question: requests, images, input and output tokens as the server billed them (its log) and as "
+        "the results counted them (the ledger); 'agree' says whether the two match exactly. unusable: replies "
+        "billed but not usable; $/q: where the preset (or --prices) prices its models"
+    )
     header = (
-        f"{'preset':10s} {'method':14s} {'req/q':>7s} {'img/q':>7s} {'tok/q':>8s} {'rejected':>8s} {'wall s':>7s} "
-        f"{'req peak':>9s} {'tok peak':>9s} {'req mean':>9s} {'tok mean':>9s}"
+        f"{'preset':10s} {'method':14s} {'req/q':>6s} {'ledger':>6s} {'img/q':>6s} {'in/q srv':>9s} {'in/q led':>9s} "
+        f"{'out/q srv':>9s} {'out/q led':>9s} {'agree':>5s} {'unusable':>8s} {'rejected':>8s} {'$/q':>9s} "
+        f"{'wall s':>6s} {'req peak':>8s} {'tok peak':>8s}"
     )
     print(header)
     for name in preset_names():
@@ -99,7 +118,11 @@ def presets_part(args: argparse.Namespace) -> None:
             responder=schema_reply,
             usage=None,
         ) as server:
-            provider = {"base_url": server.url, **({"api_key_env": "PW_BENCH_API_KEY"} if keyed else {})}
+            provider: dict[str, Any] = {
+                "base_url": server.url,
+                **({"api_key_env": "PW_BENCH_API_KEY"} if keyed else {}),
+                **({"prices": prices} if prices else {}),
+            }
             overrides = {
                 "pool": {"backend": "local"},
                 "search": {"max_steps": args.max_steps},
@@ -114,21 +137,30 @@ def presets_part(args: argparse.Namespace) -> None:
                     time.sleep(2 * args.preset_latency)  # cancelled speculative calls still land
                     arrivals = server.arrivals[before:]
                     n = len(tasks)
-                    tokens = sum(r.stats.input_tokens + r.stats.output_tokens for r in results)
-                    images = sum(r.stats.images_sent for r in results)
+                    stats = [r.stats for r in results]
+                    billed = [a.billed or (0, 0) for a in arrivals]
+                    served = (len(arrivals), sum(b[0] for b in billed), sum(b[1] for b in billed))
+                    counted = (
+                        sum(s.model_calls for s in stats),
+                        sum(s.input_tokens for s in stats),
+                        sum(s.output_tokens for s in stats),
+                    )
+                    images = sum(s.images_sent for s in stats)
+                    unusable = sum(s.unusable_replies for s in stats)
                     rejected = sum(a.rejected is not None for a in arrivals)
-                    # rate shares, against the preset's own limits (requests / tokens per window_s)
+                    costs = [s.cost for s in stats]
+                    dollars = "unpriced" if None in costs else f"{sum(c or 0.0 for c in costs) / n:9.5f}"
+                    # the busiest window_s, against the preset's own limits (the limiter keeps these <= 1)
                     w = preset.window_s
                     stamps = [(a.time, sum(estimate_usage(a.body))) for a in arrivals]
                     peak_req = max(sum(1 for u, _ in stamps if t <= u < t + w) for t, _ in stamps)
                     peak_tok = max(sum(k for u, k in stamps if t <= u < t + w) for t, _ in stamps)
-                    span = max(wall, 1e-9)
                     print(
-                        f"{name:10s} {method:14s} {len(arrivals) / n:7.1f} {images / n:7.1f} {tokens / n:8.0f} "
-                        f"{rejected:8d} {wall:7.1f} {peak_req / preset.requests_per_minute:9.3f} "
-                        f"{peak_tok / preset.tokens_per_minute:9.4f} "
-                        f"{len(arrivals) / span * w / preset.requests_per_minute:9.3f} "
-                        f"{tokens / span * w / preset.tokens_per_minute:9.4f}"
+                        f"{name:10s} {method:14s} {served[0] / n:6.1f} {counted[0] / n:6.1f} {images / n:6.1f} "
+                        f"{served[1] / n:9.0f} {counted[1] / n:9.0f} {served[2] / n:9.0f} {counted[2] / n:9.0f} "
+                        f"{'yes' if served == counted else 'NO':>5s} {unusable:8d} {rejected:8d} {dollars:>9s} "
+                        f"{wall:6.1f} {peak_req / preset.requests_per_minute:8.3f} "
+                        f"{peak_tok / preset.tokens_per_minute:8.4f}"
                     )
 
 
@@ -143,6 +175,7 @@ def main() -> None:
     parser.add_argument("--questions", type=int, default=2, help="questions per method (presets part)")
     parser.add_argument("--max-steps", type=int, default=4, help="search and active step budget (presets part)")
     parser.add_argument("--preset-latency", type=float, default=0.2, help="server latency, seconds (presets part)")
+    parser.add_argument("--prices", help="YAML {model: {input: $/1M, output: $/1M}} added to every preset")
     args = parser.parse_args()
     os.environ["PW_BENCH_API_KEY"] = BENCH_KEY
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)

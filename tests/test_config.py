@@ -74,7 +74,7 @@ def test_provider_presets_load() -> None:
     from pw_ray.vlm.presets import load_preset, preset_names
 
     names = preset_names()  # package data: pw_ray/presets/
-    assert names == ["anthropic", "gemini", "openai", "vllm"]
+    assert names == ["anthropic", "gemini", "glm", "openai", "vllm"]
     presets = {n: load_preset(n) for n in names}
     assert (presets["openai"].verifier_model, presets["openai"].answer_model) == ("gpt-5.5", "gpt-5.4")
     assert presets["anthropic"].api == "anthropic" and presets["vllm"].api_key_env == ""

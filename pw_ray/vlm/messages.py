@@ -177,9 +177,12 @@ def openai_body(prompt: Prompt, model: str, cfg: ProviderConfig) -> dict[str, An
             content.append({"type": "image_url", "image_url": image_url})
         elif part:
             content.append({"type": "text", "text": part})
+    # the schema travels in the request only as json_schema; otherwise the system prompt states it
+    enforced = prompt.schema is not None and cfg.structured_output and dialect != "zhipu"
+    system = prompt.system if enforced else _with_schema(prompt)
     body: dict[str, Any] = {
         "model": model,
-        "messages": [{"role": "system", "content": prompt.system}, {"role": "user", "content": content}],
+        "messages": [{"role": "system", "content": system}, {"role": "user", "content": content}],
         # OpenAI deprecated max_tokens, and its reasoning models reject it; vLLM and Gemini document max_tokens
         ("max_completion_tokens" if dialect == "openai" else "max_tokens"): cfg.max_tokens,
     }
@@ -197,6 +200,17 @@ def openai_body(prompt: Prompt, model: str, cfg: ProviderConfig) -> dict[str, An
                 "json_schema": {"name": prompt.schema_name, "schema": prompt.schema, "strict": True},
             }
     return {**body, **cfg.extra_body}
+
+
+def _with_schema(prompt: Prompt) -> str:
+    """The system prompt, stating the reply's JSON schema when the prompt has one."""
+    if prompt.schema is None:
+        return prompt.system
+    return (
+        prompt.system
+        + "\n\nReply with one JSON object that follows this JSON schema, and nothing else:\n"
+        + json.dumps(prompt.schema)
+    )
 
 
 def anthropic_body(prompt: Prompt, model: str, cfg: ProviderConfig) -> dict[str, Any]:
@@ -221,15 +235,10 @@ def anthropic_body(prompt: Prompt, model: str, cfg: ProviderConfig) -> dict[str,
         blocks = blocks[: last_image + 1] + lead + blocks[last_image + 1 :]
     elif lead:
         blocks = lead
-    system = prompt.system
-    if prompt.schema is not None:
-        system += "\n\nReply with one JSON object that follows this JSON schema, and nothing else:\n" + json.dumps(
-            prompt.schema
-        )
     body: dict[str, Any] = {
         "model": model,
         "max_tokens": cfg.max_tokens,
-        "system": system,
+        "system": _with_schema(prompt),
         "messages": [{"role": "user", "content": blocks}],
     }
     if cfg.temperature is not None:  # the preflight refused it for models that do not take it

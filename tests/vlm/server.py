@@ -557,6 +557,10 @@ def schema_reply(body: Any) -> str:
         schema = body["response_format"]["json_schema"]["schema"]
     except (KeyError, TypeError):
         system = body.get("system", "") if isinstance(body, dict) else ""
+        messages = body.get("messages") if isinstance(body, dict) else None
+        first = messages[0] if isinstance(messages, list) and messages else None
+        if not system and isinstance(first, dict) and first.get("role") == "system":
+            system = first.get("content", "")  # a chat body without json_schema states it here
         if isinstance(system, str) and "JSON schema" in system:
             try:
                 schema = json.loads(system.rsplit("\n", 1)[-1])
@@ -678,6 +682,8 @@ class Arrival:
     """The error body the emulated service answered with, when it refused the request."""
     ignored: list[str] = field(default_factory=list)
     """Fields the service ignores (vLLM), for tests that want none."""
+    billed: tuple[int, int] | None = None
+    """The (input, output) tokens the default reply reported: what the emulated service bills."""
 
 
 class LoopbackServer:
@@ -735,6 +741,8 @@ class LoopbackServer:
                     if scripted is None:
                         scripted = server.queue.popleft() if server.queue else Scripted()
                 time.sleep(scripted.delay or server.latency)
+                if scripted.body is None:
+                    arrival.billed = server.billed(body)
                 payload = scripted.body if scripted.body is not None else server.default_reply(self.path, body)
                 data = (
                     payload
@@ -783,9 +791,13 @@ class LoopbackServer:
         with self.lock:
             return [a for a in self.arrivals if a.rejected is not None]
 
+    def billed(self, body: Any) -> tuple[int, int]:
+        """The usage a default reply to ``body`` reports."""
+        return self.usage if self.usage is not None else estimate_usage(body)
+
     def default_reply(self, path: str, body: Any = None) -> dict[str, Any]:
         text = self.responder(body) if self.responder is not None else self.reply_text
-        inp, out = self.usage if self.usage is not None else estimate_usage(body)
+        inp, out = self.billed(body)
         model = body.get("model", "") if isinstance(body, dict) else ""
         if path.endswith("/messages"):
             return anthropic_reply([{"type": "text", "text": text}], model=model, usage=(inp, out))

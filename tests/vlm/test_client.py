@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import base64
 import email.utils
+import json
 import logging
 import math
 import time
@@ -494,3 +495,14 @@ def test_a_request_over_the_services_size_limit_is_refused_before_sending(server
     assert server.arrivals == []
     call(provider(server, api="anthropic"), Prompt("s", ("Question: which?", *(big,) * 7)))  # under it: sent
     assert len(server.arrivals) == 1
+
+
+def test_the_schema_is_in_the_system_prompt_wherever_the_request_cannot_enforce_it(server: LoopbackServer) -> None:
+    call(provider(server))  # json_schema enforces it: the system prompt is the prompt's own
+    call(provider(server, dialect="zhipu", structured_output=True))  # json_object: valid JSON, any shape
+    call(provider(server, structured_output=False))
+    enforced, glm, plain = (a.body for a in server.arrivals)
+    assert enforced["messages"][0]["content"] == "You are careful."
+    assert glm["response_format"] == {"type": "json_object"} and "response_format" not in plain
+    for body in (glm, plain):
+        assert body["messages"][0]["content"].endswith(json.dumps(SCHEMA))

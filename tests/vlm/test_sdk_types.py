@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import asyncio
 import json
-from typing import Any
+from typing import Any, get_args
 
 import numpy as np
 import pytest
 from anthropic._data.deprecated_models import DEPRECATED_MODELS
 from anthropic.types.model_param import ModelParam
 from openai.types.shared.chat_model import ChatModel
-from typing_extensions import get_args
 
 from pw_ray.agents.base import Candidate, Question, View
 from pw_ray.agents.vlm import vlm_agents
@@ -61,7 +60,9 @@ async def _every_kind_of_request(provider: ProviderConfig) -> None:
         question = Question("q1", "Which?", ["pencil", "straw"], "choice", "c", "s", reference_images=(REF,))
         moved = View((Action(Kind.PUSH, obj="pencil", direction="forward"),), OBS, frames=(OBS, OBS, OBS))
         history = [View((), OBS)]
-        await agents.verifier.rank(question, history, [Candidate("0", moved), Candidate("1", View((Action(Kind.MOVE_UP),), OBS))])
+        await agents.verifier.rank(
+            question, history, [Candidate("0", moved), Candidate("1", View((Action(Kind.MOVE_UP),), OBS))]
+        )
         await agents.answerer.answer(question, history)  # unreadable, then repaired
         result = await active(TASK, FakeWorld(), agents, ActiveConfig())
         assert result.forced, "Active did not end with a forced choice"
