@@ -1,9 +1,10 @@
 """A pool of simulator actors with bounded in-flight work, scene affinity and failover.
 
-Like Ray's ``ActorPool``, dead actors leave the pool; here they are also replaced, and the
-batch they held is resubmitted to a healthy actor, so nothing is lost or done twice in the
-results. Every wait has a timeout: a call that exceeds ``call_timeout_s`` counts as its actor's
-failure. The retry prefers another actor but may take the replacement (with one actor it must).
+Like Ray's ``ActorPool``, dead actors leave the pool; here they are also replaced (by the
+supervisor in :mod:`pw_ray._actors`, shared with the VLM worker pool), and the batch they held
+is resubmitted to a healthy actor, so nothing is lost or done twice in the results. Every wait
+has a timeout: a call that exceeds ``call_timeout_s`` counts as its actor's failure. The retry
+prefers another actor but may take the replacement (with one actor it must).
 
 An exception raised inside an actor (a :class:`~pw_ray.errors.PwRayError` such as an MJCF that
 does not compile) is not a failure of the actor: it reaches the caller as its own class with its
@@ -13,16 +14,16 @@ own message, without Ray's remote traceback.
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import logging
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Concatenate, ParamSpec, TypeVar
 
 import ray
-from ray.exceptions import GetTimeoutError, RayActorError, RayTaskError
+from ray.exceptions import RayTaskError
 
+from pw_ray._actors import Slot, Supervisor, actor_failures, remote, remote_cause, result
 from pw_ray.cluster.actor import SimulatorActor
 from pw_ray.config import PoolConfig, WorldConfig
 from pw_ray.errors import PoolError, PwRayError, UnknownTaskKey, one_line
@@ -33,32 +34,11 @@ from pw_ray.world.transition import Transition
 
 log = logging.getLogger(__name__)
 
-try:  # newer Ray versions raise these for an unreachable or lost actor
-    from ray.exceptions import ActorUnavailableError, ObjectLostError
-
-    _ACTOR_FAILURES: tuple[type[BaseException], ...] = (
-        RayActorError,
-        ActorUnavailableError,
-        ObjectLostError,
-        GetTimeoutError,
-        asyncio.TimeoutError,
-    )
-except ImportError:  # pragma: no cover - older Ray
-    _ACTOR_FAILURES = (RayActorError, GetTimeoutError, asyncio.TimeoutError)
+P = ParamSpec("P")
+R = TypeVar("R")
 
 
-__all__ = ["PoolError", "SimulatorPool", "remote_cause"]
-
-
-def remote_cause(exc: BaseException) -> BaseException:
-    """The exception a Ray task raised, without Ray's wrapper and its remote traceback text.
-
-    ``RayTaskError.as_instanceof_cause()`` keeps the cause's class but its message is the whole
-    remote traceback (with terminal colour codes); the cause itself carries only its own message.
-    """
-    while isinstance(exc, RayTaskError) and isinstance(exc.cause, BaseException):
-        exc = exc.cause
-    return exc
+__all__ = ["PoolError", "SimulatorPool"]
 
 
 async def _wait(condition: asyncio.Condition, timeout: float) -> None:
@@ -76,12 +56,17 @@ async def _wait(condition: asyncio.Condition, timeout: float) -> None:
 
 
 @dataclass(eq=False)
-class _Slot:
-    index: int
-    handle: Any
-    keys: set[str] = field(default_factory=set)
+class _Slot(Slot):
+    keys: set[str] = field(default_factory=set)  # the tasks its actor has open
     in_flight: int = 0
-    generation: int = 0
+
+
+def _forget_tasks(slot: _Slot) -> None:
+    slot.keys = set()  # its replacement has opened none
+
+
+#: A :class:`SimulatorActor` method: the task's key, and the task unless the actor has it open.
+_Method = Callable[Concatenate[SimulatorActor, str, TaskRecord | None, P], R]
 
 
 class SimulatorPool:
@@ -93,13 +78,12 @@ class SimulatorPool:
         self.config = config
         self.world = world
         self._remote: Any = ray.remote(SimulatorActor)
-        self._slots = [_Slot(i, self._spawn()) for i in range(config.actors)]
+        self._actors = Supervisor("simulator actor", map(_Slot, range(config.actors)), self._spawn, _forget_tasks)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._capacity: asyncio.Condition | None = None
         self.calls_started = 0
-        self.replaced = 0
 
-    def _spawn(self) -> Any:
+    def _spawn(self, _slot: _Slot) -> Any:
         # one CPU and one thread per actor: MuJoCo's renderer is bound to its thread
         env = {"LP_NUM_THREADS": str(self.config.render_threads)} if self.config.render_threads else {}
         return self._remote.options(
@@ -108,18 +92,23 @@ class SimulatorPool:
 
     @property
     def handles(self) -> list[Any]:
-        return [s.handle for s in self._slots]
+        return self._actors.handles
+
+    @property
+    def replaced(self) -> int:
+        """Actors replaced since the pool started."""
+        return self._actors.replaced
 
     def _condition(self) -> asyncio.Condition:
         loop = asyncio.get_running_loop()
         if self._capacity is None or self._loop is not loop:  # asyncio primitives belong to one loop
             self._loop, self._capacity = loop, asyncio.Condition()
-            for slot in self._slots:
+            for slot in self._actors.slots:
                 slot.in_flight = 0
         return self._capacity
 
     def _pick(self, key: str, avoid: _Slot | None) -> _Slot | None:
-        free = [s for s in self._slots if s.in_flight < self.config.max_in_flight]
+        free = [s for s in self._actors.slots if s.in_flight < self.config.max_in_flight]
         if not free:
             return None
         # after a failure another actor first (the replacement still has to start), but the
@@ -131,20 +120,19 @@ class SimulatorPool:
 
     async def reset(self, key: str, task: TaskRecord, needs: Needs) -> Transition:
         """The root of ``task``'s world, rendered with ``needs``."""
-        root: Transition = await self._call("reset", key, task, needs)
-        return root
+        return await self._call(SimulatorActor.reset, key, task, needs)
 
     async def probe(self, key: str, task: TaskRecord, pairs: Sequence[Pair]) -> list[Transition]:
         """The children of ``pairs`` without rendering (state, key, executable actions), in order."""
-        return await self._map("probe", key, task, pairs)
+        return await self._map(SimulatorActor.probe, key, task, pairs)
 
     async def expand(self, key: str, task: TaskRecord, pairs: Sequence[Pair], needs: Needs) -> list[Transition]:
         """The children of ``pairs`` rendered with ``needs``, in order."""
-        return await self._map("expand", key, task, pairs, needs)
+        return await self._map(SimulatorActor.expand, key, task, pairs, needs)
 
     # -- calls with failover -------------------------------------------------------------------
 
-    async def _call(self, method: str, key: str, task: TaskRecord, *args: Any) -> Any:
+    async def _call(self, method: _Method[P, R], key: str, task: TaskRecord, *args: P.args, **kw: P.kwargs) -> R:
         """Run ``method`` on one actor, retrying on another when its actor fails."""
         capacity = self._condition()
         failed: _Slot | None = None
@@ -158,17 +146,17 @@ class SimulatorPool:
                     except asyncio.TimeoutError:
                         raise PoolError(
                             f"no simulator actor became free within {self.config.call_timeout_s} s "
-                            f"({len(self._slots)} actors, {self.config.max_in_flight} calls each)"
+                            f"({len(self._actors.slots)} actors, {self.config.max_in_flight} calls each)"
                         ) from None
                     slot = self._pick(key, failed)
                 slot.in_flight += 1
             generation = slot.generation
             self.calls_started += 1
             try:
-                ref = getattr(slot.handle, method).remote(key, None if key in slot.keys else task, *args)
-                result = await asyncio.wait_for(asyncio.wrap_future(ref.future()), timeout=self.config.call_timeout_s)
+                ref = remote(slot.handle, method)(key, None if key in slot.keys else task, *args, **kw)
+                value = await result(ref, self.config.call_timeout_s)
                 slot.keys.add(key)
-                return result
+                return value
             except RayTaskError as exc:
                 cause = remote_cause(exc)
                 if isinstance(cause, UnknownTaskKey):
@@ -176,45 +164,41 @@ class SimulatorPool:
                     last_error, failed = cause, None
                     continue
                 if not isinstance(cause, PwRayError):  # a bug, not bad input: keep where it happened
-                    log.error("%s raised on simulator actor %d:\n%s", method, slot.index, exc.traceback_str)
+                    log.error("%s raised on simulator actor %d:\n%s", method.__name__, slot.index, exc.traceback_str)
                 raise cause.with_traceback(None) from None
-            except _ACTOR_FAILURES as exc:
+            except actor_failures() as exc:
                 last_error, failed = exc, slot
-                self._replace(slot, generation, exc)
+                self._actors.replace(slot, generation, exc)
             finally:
                 async with capacity:
                     slot.in_flight = max(0, slot.in_flight - 1)
                     capacity.notify_all()
         why = f"{type(last_error).__name__}: {one_line(last_error, 300)}" if last_error else "no attempt"
-        raise PoolError(f"{method} failed after {self.config.max_retries + 1} attempts: {why}") from last_error
+        raise PoolError(f"{method.__name__} failed after {self.config.max_retries + 1} attempts: {why}") from last_error
 
-    def _replace(self, slot: _Slot, generation: int, exc: BaseException) -> None:
-        if slot.generation != generation:  # another call already replaced this actor
-            return
-        log.warning("simulator actor %d failed (%s); replacing it", slot.index, type(exc).__name__)
-        with contextlib.suppress(Exception):  # it may be gone already
-            ray.kill(slot.handle, no_restart=True)
-        slot.handle, slot.keys, slot.generation = self._spawn(), set(), slot.generation + 1
-        self.replaced += 1
-
-    async def _map(self, method: str, key: str, task: TaskRecord, items: Sequence[Any], *args: Any) -> list[Any]:
+    async def _map(
+        self,
+        method: _Method[Concatenate[Sequence[Pair], P], list[R]],
+        key: str,
+        task: TaskRecord,
+        items: Sequence[Pair],
+        *args: P.args,
+        **kw: P.kwargs,
+    ) -> list[R]:
         """Split ``items`` into batches over the actors and return the results in order."""
         size = self.config.batch_size
         # spread small batches over every actor rather than filling one
-        size = max(1, min(size, -(-len(items) // max(1, len(self._slots)))))
+        size = max(1, min(size, -(-len(items) // max(1, len(self._actors.slots)))))
         batches = [list(items[i : i + size]) for i in range(0, len(items), size)]
-        parts = await asyncio.gather(*(self._call(method, key, task, batch, *args) for batch in batches))
+        parts = await asyncio.gather(*(self._call(method, key, task, batch, *args, **kw) for batch in batches))
         return [r for part in parts for r in part]
 
     async def release(self, key: str) -> None:
         """Let every actor drop the simulator of ``key`` (best effort)."""
-        for slot in self._slots:
+        for slot in self._actors.slots:
             if key in slot.keys:
                 slot.keys.discard(key)
-                slot.handle.close.remote(key)
+                remote(slot.handle, SimulatorActor.close)(key)
 
     def shutdown(self) -> None:
-        for slot in self._slots:
-            with contextlib.suppress(Exception):
-                ray.kill(slot.handle, no_restart=True)
-        self._slots = []
+        self._actors.close()
