@@ -19,6 +19,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from pw_ray._actors import actor_failures
+
 #: A grant never released (its worker died) stops counting as in flight after this long.
 STALE_AFTER_S = 600.0
 
@@ -312,13 +314,6 @@ def existing_limiter(provider: str, model: str) -> Any | None:
         return None
 
 
-def actor_failures(*also: type[BaseException]) -> tuple[type[BaseException], ...]:
-    """The exceptions that mean an actor is gone or unreachable (not that its method raised)."""
-    from ray.exceptions import ActorUnavailableError, ObjectLostError, RayActorError
-
-    return (RayActorError, ActorUnavailableError, ObjectLostError, *also)
-
-
 class ClusterLimiter:
     """A worker's view of the shared limiter of one (provider, model), surviving its death.
 
@@ -385,7 +380,7 @@ class ClusterLimiter:
         """Bookkeeping is best effort: a limiter lost meanwhile is re-fetched by the next grant."""
         try:
             await _wait(ref, BOOKKEEPING_TIMEOUT_S)
-        except actor_failures(asyncio.TimeoutError):
+        except actor_failures():
             self._lost(generation)
 
 
@@ -412,7 +407,7 @@ def detach_limiter(provider: str, model: str, user: str) -> None:
         return
     try:
         left = ray.get(handle.detach.remote(user), timeout=BOOKKEEPING_TIMEOUT_S)
-    except actor_failures(ray.exceptions.GetTimeoutError):
+    except actor_failures():
         return  # dead or unreachable: nothing to clean up, or nothing we can
     if left == 0:
         ray.kill(handle, no_restart=True)

@@ -23,18 +23,22 @@ import asyncio
 import contextlib
 import contextvars
 import logging
-import re
 import time
 import uuid
 from collections.abc import Mapping
-from typing import Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
+from pw_ray._actors import Slot, Supervisor, actor_failures, remote, remote_cause, result
 from pw_ray.config import ProviderConfig
-from pw_ray.errors import PwRayError, VLMError, VLMWorkerError
+from pw_ray.errors import PwRayError, VLMError, VLMWorkerError, one_line
 from pw_ray.vlm import retry
 from pw_ray.vlm.client import VLMClient
 from pw_ray.vlm.messages import Prompt, Reply
-from pw_ray.vlm.ratelimit import ClusterLimiter, Limits, actor_failures, detach_limiter, release_holder
+from pw_ray.vlm.ratelimit import ClusterLimiter, Limits, detach_limiter, release_holder
+
+if TYPE_CHECKING:
+    from ray import ObjectRef
 
 log = logging.getLogger(__name__)
 
@@ -170,12 +174,9 @@ def start_workers(config: ProviderConfig, models: list[str], count: int, user: s
     return [_spawn(config, models, owner) for _ in range(count)]
 
 
-_ANSI = re.compile(r"\x1b\[[0-9;]*m")
-
-
-def one_line(text: str) -> str:
-    """``text`` on one line, without terminal colour codes."""
-    return " ".join(_ANSI.sub("", text).split())
+@dataclass(eq=False)
+class _Slot(Slot):
+    holder: str = field(default_factory=lambda: uuid.uuid4().hex)  # its worker, to the limiters
 
 
 class VLMWorkerPool:
@@ -192,15 +193,26 @@ class VLMWorkerPool:
         self.models = list(dict.fromkeys(models))
         self.user = uuid.uuid4().hex  # this client, as the limiters count their users
         self.timeout_s = call_timeout_s(config)
-        self._holders = [uuid.uuid4().hex for _ in range(count)]
-        self._workers = [_spawn(config, self.models, self.user, h) for h in self._holders]
-        self._generations = [0] * count
+        what = f"provider {config.name!r}: VLM worker"
+        self._workers = Supervisor(what, map(_Slot, range(count)), self._new_worker, self._release_grants)
         self._next = 0
-        self.replaced = 0
+
+    def _new_worker(self, slot: _Slot) -> Any:
+        return _spawn(self.config, self.models, self.user, slot.holder)
+
+    def _release_grants(self, slot: _Slot) -> None:
+        for model in self.models:  # a dead worker's grants in flight would hold the concurrency cap
+            release_holder(self.config.name, model, slot.holder)
+        slot.holder = uuid.uuid4().hex
 
     @property
     def handles(self) -> list[Any]:
-        return list(self._workers)
+        return self._workers.handles
+
+    @property
+    def replaced(self) -> int:
+        """Workers replaced since the pool started."""
+        return self._workers.replaced
 
     async def complete(self, prompt: Prompt, model: str) -> Reply:
         from ray.exceptions import RayTaskError
@@ -208,16 +220,17 @@ class VLMWorkerPool:
         provider = f"provider {self.config.name!r}"
         where = f"{provider} model {model!r}"
         # every original worker may die once and the call still lands on a replacement
-        attempts = len(self._workers) + 1
+        attempts = len(self._workers.slots) + 1
         last: BaseException | None = None
         for _ in range(attempts):
-            if not self._workers:
+            slots = self._workers.slots
+            if not slots:
                 raise VLMWorkerError(f"{where}: the VLM worker pool is closed")
-            index = self._next % len(self._workers)
+            slot = slots[self._next % len(slots)]
             self._next += 1
-            worker, generation = self._workers[index], self._generations[index]
+            worker, generation = slot.handle, slot.generation
             call = uuid.uuid4().hex
-            ref = worker.complete.remote(prompt, model, call)
+            ref = remote(worker, VLMWorker.complete)(prompt, model, call)
             try:
                 return await self._reply(worker, ref, call)
             except asyncio.CancelledError:
@@ -230,17 +243,16 @@ class VLMWorkerPool:
                 raise
             except RayTaskError as exc:
                 # the worker's own exception, not Ray's wrapper with the remote traceback
-                cause = exc.cause if isinstance(exc.cause, BaseException) else exc.as_instanceof_cause()
-                raise _translate(cause, provider, model) from None
-            except actor_failures(asyncio.TimeoutError) as exc:
+                raise _translate(remote_cause(exc), provider, model) from None
+            except actor_failures() as exc:
                 last = exc
-                self._replace(index, generation, exc)
+                self._workers.replace(slot, generation, exc)
         reason = "timed out" if isinstance(last, asyncio.TimeoutError) else type(last).__name__
         raise VLMWorkerError(
             f"{where}: every VLM worker tried for this call failed ({attempts} attempts; last: {reason})"
         )
 
-    async def _reply(self, worker: Any, ref: Any, call: str) -> Reply:
+    async def _reply(self, worker: Any, ref: ObjectRef[Reply], call: str) -> Reply:
         """The call's reply; :class:`asyncio.TimeoutError` once its time off the limiter passes
         :attr:`timeout_s`, or when the worker cannot say within that time how long the call has
         been on the limiter (a wedged worker); :class:`VLMWorkerError` once its time on the
@@ -253,10 +265,9 @@ class VLMWorkerPool:
             while True:
                 done, _ = await asyncio.wait({future}, timeout=wake)
                 if done:
-                    reply: Reply = future.result()
-                    return reply
-                asked = worker.limiter_s.options(concurrency_group=STATUS_GROUP).remote(call)
-                on_limiter = float(await asyncio.wait_for(asyncio.wrap_future(asked.future()), self.timeout_s))
+                    return future.result()
+                asked = remote(worker, VLMWorker.limiter_s, concurrency_group=STATUS_GROUP)(call)
+                on_limiter = await result(asked, self.timeout_s)
                 working = loop.time() - start - on_limiter
                 if working >= self.timeout_s and not future.done():
                     raise asyncio.TimeoutError
@@ -274,31 +285,13 @@ class VLMWorkerPool:
         finally:
             future.cancel()
 
-    def _replace(self, index: int, generation: int, exc: BaseException) -> None:
-        if index >= len(self._workers) or self._generations[index] != generation:
-            return  # another call already replaced this worker
-        import ray
-
-        log.warning("VLM worker %d of %r failed (%s); replacing it", index, self.config.name, type(exc).__name__)
-        with contextlib.suppress(Exception):  # it may be gone already
-            ray.kill(self._workers[index], no_restart=True)
-        for model in self.models:  # its grants in flight would hold the concurrency cap
-            release_holder(self.config.name, model, self._holders[index])
-        self._holders[index] = uuid.uuid4().hex
-        self._workers[index] = _spawn(self.config, self.models, self.user, self._holders[index])
-        self._generations[index] += 1
-        self.replaced += 1
-
     def close(self) -> None:
         """Kill the workers; the last client to leave a limiter kills it too."""
         import ray
 
-        workers, self._workers = self._workers, []
-        if not ray.is_initialized():  # Ray already shut down: its actors went with it
+        self._workers.close()
+        if not ray.is_initialized():  # Ray already shut down: the limiters went with it
             return
-        for worker in workers:
-            with contextlib.suppress(Exception):
-                ray.kill(worker, no_restart=True)
         for model in self.models:
             detach_limiter(self.config.name, model, self.user)
 
@@ -307,7 +300,7 @@ def _translate(cause: BaseException, provider: str, model: str) -> PwRayError:
     """An error raised inside a worker, as one line naming the provider and model."""
     where = f"{provider} model {model!r}"
     # the client's messages start with the provider: say it once, with the model
-    reason = one_line(str(cause)).removeprefix(f"{where}: ").removeprefix(f"{provider}: ")
+    reason = one_line(cause).removeprefix(f"{where}: ").removeprefix(f"{provider}: ")
     if isinstance(cause, VLMError):
         translated = type(cause)(f"{where}: {reason}", status=cause.status)
         translated.__dict__.update({k: v for k, v in vars(cause).items() if k != "status"})  # e.g. a refusal's bill
