@@ -143,8 +143,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
             f"{outcome.failed} questions failed (rows with status 'failed'; every attempt is in "
             f"{out / 'failures.jsonl'}); rerun the same command to retry them."
         )
-    print(paths["summary_md"].read_text(encoding="utf-8"))
-    print(f"Report: {paths['html'].resolve()}")
+    print(paths.summary_md.read_text(encoding="utf-8"))
+    print(f"Report: {paths.html.resolve()}")
     if outcome.stopped:
         print(f"pw-ray: error: {outcome.stopped}", file=sys.stderr)
         return 2
@@ -166,7 +166,7 @@ def _bench_options(config: RunConfig, args: argparse.Namespace) -> RunConfig:
 def cmd_report(args: argparse.Namespace) -> int:
     """Write summary.md, summary.json and report/index.html from a results folder."""
     from pw_ray.bench import write_report
-    from pw_ray.bench.results import RESULTS
+    from pw_ray.bench.log import RESULTS
     from pw_ray.errors import PwRayError
 
     run = Path(args.run)
@@ -174,13 +174,13 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise PwRayError(f"{run} has no {RESULTS}: run `pw-ray bench --out {run}` first")
     paths = write_report(run)
     if args.csv == "-":
-        sys.stdout.write(paths["csv"].read_text(encoding="utf-8"))  # only the CSV, for pipes
+        sys.stdout.write(paths.csv.read_text(encoding="utf-8"))  # only the CSV, for pipes
         return 0
-    print(paths["summary_md"].read_text(encoding="utf-8"))
+    print(paths.summary_md.read_text(encoding="utf-8"))
     if args.csv:
-        Path(args.csv).write_text(paths["csv"].read_text(encoding="utf-8"), encoding="utf-8")
+        Path(args.csv).write_text(paths.csv.read_text(encoding="utf-8"), encoding="utf-8")
         print(f"CSV: {Path(args.csv).resolve()}")
-    print(f"Report: {paths['html'].resolve()}")
+    print(f"Report: {paths.html.resolve()}")
     return 0
 
 

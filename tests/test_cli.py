@@ -107,9 +107,9 @@ def test_bench_flags_name_what_is_wrong(tmp_path: Path, capsys: pytest.CaptureFi
 def test_a_second_bench_on_one_folder_fails_at_once(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import os
 
-    from pw_ray.bench.results import lock_run
+    from pw_ray.bench.log import RunFolder
 
-    with lock_run(tmp_path):  # as if another bench were running
+    with RunFolder(tmp_path).locked():  # as if another bench were running
         assert main(["bench", "--out", str(tmp_path), "--quiet"]) == 2
     assert f"in use by another pw-ray bench (pid {os.getpid()}" in capsys.readouterr().err
     assert not (tmp_path / "results.jsonl").exists() and not (tmp_path / "run.json").exists()

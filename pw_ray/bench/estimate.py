@@ -204,11 +204,12 @@ def table(estimates: Sequence[Estimate]) -> str:
 def dry_run(config: RunConfig, out: Path) -> str:
     """What ``pw-ray bench`` would do in ``out``: rows kept, rerun (and why) and new, and the
     estimate per variant. Reads only: nothing is run or written."""
+    from pw_ray.bench.log import RunFolder
     from pw_ray.bench.runner import load_suites, plan_bench, variant_search
 
     bench = config.bench
     tasks, _ = load_suites(bench.suites, skip_bad=bench.skip_bad, limit=bench.limit)
-    plan, _ = plan_bench(config, out, tasks)
+    plan, _ = plan_bench(config, RunFolder(out), tasks)
     searches = {v.name: variant_search(config, v) for v in bench.variants}
     todo_tasks = list({t.id: t for _, t in plan.todo}.values())
     estimates = estimate(config, plan.todo, searches, start_actions(config, todo_tasks))

@@ -18,17 +18,15 @@ whose identity changed. Their old rows move to ``superseded.jsonl`` (nothing pai
 deleted), and the run says which settings keys and which tasks changed. Rows of variants or
 tasks the current run does not include stay untouched.
 
-``run.json`` records every settings hash ever used in the folder (``settings``), so that a
-changed key can be named whichever run wrote the old row, and one entry per run (``sessions``)
-with versions, task-file hashes, start and end times.
+The hashes and the plan are functions of the config, the tasks and the rows they are given;
+the folder they come from and go to (rows, ``run.json`` with the settings of every hash ever
+used, ``superseded.jsonl``) is :mod:`pw_ray.bench.log`'s.
 """
 
 from __future__ import annotations
 
-import datetime as dt
 import hashlib
 import json
-import os
 import platform
 import subprocess
 from collections.abc import Iterable, Mapping, Sequence
@@ -37,11 +35,9 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from pw_ray.bench.results import RUN_META, append_row, read_rows, row_status
+from pw_ray.bench.log import RUN_META, Row
 from pw_ray.config import ProviderConfig, RunConfig, SearchConfig, VariantConfig
 from pw_ray.tasks.records import BUILTIN_SCENE_PREFIX, TaskRecord
-
-SUPERSEDED = "superseded.jsonl"
 
 #: Settings that never change a row's result (dotted prefixes, within the sections below).
 NON_RESULT_KEYS = (
@@ -60,8 +56,6 @@ NON_RESULT_KEYS = (
     "provider.workers",
     "provider.prices",  # changes the cost estimate, not the answers
 )
-
-IDENTITY_FIELDS = ("settings_hash", "task_hash", "code_version")
 
 
 def _digest(data: bytes) -> str:
@@ -199,13 +193,13 @@ class Plan:
     variant's time per question is known early, for the ETA)."""
     kept: int
     """Rows whose identity matches: not run again."""
-    stale: list[dict[str, Any]]
+    stale: list[Row]
     """Rows whose identity changed: they are run again."""
     reasons: list[str] = field(default_factory=list)
     """Why the stale rows changed: settings keys (old -> new), tasks and code versions."""
     stamps: dict[tuple[str, str], dict[str, str]] = field(default_factory=dict)
     """The identity fields of every row in scope."""
-    failed: list[dict[str, Any]] = field(default_factory=list)
+    failed: list[Row] = field(default_factory=list)
     """Failed rows in scope: the retry rule runs them again (rows out of scope stay as they are)."""
 
     @property
@@ -214,7 +208,7 @@ class Plan:
 
 
 def plan_run(
-    rows: Sequence[dict[str, Any]],
+    rows: Sequence[Row],
     variants: Sequence[tuple[VariantConfig, dict[str, Any]]],
     tasks: Sequence[TaskRecord],
     known_settings: Mapping[str, Mapping[str, Any]],
@@ -226,10 +220,10 @@ def plan_run(
     """
     code = code_version()
     task_hashes = {t.id: task_hash(t) for t in tasks}
-    by_key = {(r.get("variant"), r.get("task_id")): r for r in rows}
+    by_key = {r.key: r for r in rows}
     todo: list[tuple[VariantConfig, TaskRecord]] = []
-    stale: list[dict[str, Any]] = []
-    failed: list[dict[str, Any]] = []
+    stale: list[Row] = []
+    failed: list[Row] = []
     stamps: dict[tuple[str, str], dict[str, str]] = {}
     kept = 0
     changed_keys: dict[str, dict[str, tuple[Any, Any]]] = {}
@@ -245,20 +239,24 @@ def plan_run(
             if row is None:
                 todo.append((variant, task))
                 continue
-            if row_status(row) == "failed":
+            if row.failed:
                 failed.append(row)
                 todo.append((variant, task))
                 continue
-            if all(row.get(k) == stamp[k] for k in IDENTITY_FIELDS):
+            if (row.settings_hash, row.task_hash, row.code_version) == (
+                stamp["settings_hash"],
+                stamp["task_hash"],
+                stamp["code_version"],
+            ):
                 kept += 1
                 continue
             stale.append(row)
             todo.append((variant, task))
-            if not all(k in row for k in IDENTITY_FIELDS):
+            if row.settings_hash is None or row.task_hash is None or row.code_version is None:
                 unstamped += 1
                 continue
-            if row["settings_hash"] != stamp["settings_hash"]:
-                old = known_settings.get(row["settings_hash"])
+            if row.settings_hash != stamp["settings_hash"]:
+                old = known_settings.get(row.settings_hash)
                 if old is None:
                     unknown_settings += 1
                 else:
@@ -266,10 +264,10 @@ def plan_run(
                     for key in sorted(set(old) | set(settings)):
                         if old.get(key) != settings.get(key):
                             diff[key] = (old.get(key), settings.get(key))
-            if row["task_hash"] != stamp["task_hash"]:
+            if row.task_hash != stamp["task_hash"]:
                 changed_tasks[task.id] = changed_tasks.get(task.id, 0) + 1
-            if row["code_version"] != code:
-                changed_code[str(row["code_version"])] = changed_code.get(str(row["code_version"]), 0) + 1
+            if row.code_version != code:
+                changed_code[row.code_version] = changed_code.get(row.code_version, 0) + 1
     reasons = [
         f"variant {name}: " + ", ".join(f"{k} {_short(a)} -> {_short(b)}" for k, (a, b) in diff.items())
         for name, diff in changed_keys.items()
@@ -291,44 +289,6 @@ def _short(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def supersede(results: Path, stale: Sequence[dict[str, Any]]) -> None:
-    """Move ``stale`` rows out of ``results`` into ``superseded.jsonl`` (appended, then an atomic rewrite)."""
-    if not stale:
-        return
-    gone = {(r.get("variant"), r.get("task_id")) for r in stale}
-    for row in stale:
-        append_row(results.parent / SUPERSEDED, row)
-    keep = [r for r in read_rows(results) if (r.get("variant"), r.get("task_id")) not in gone]
-    tmp = results.with_name(results.name + ".tmp")
-    with tmp.open("wb") as f:
-        f.write(b"".join((json.dumps(r, sort_keys=True) + "\n").encode() for r in keep))
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, results)  # a kill leaves the old file or the new one, never half of one
-
-
-# -- run.json ----------------------------------------------------------------------------------
-
-
-def _now() -> str:
-    return dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
-
-
-def read_meta(out: Path) -> dict[str, Any]:
-    path = out / RUN_META
-    if not path.is_file():
-        return {}
-    data = json.loads(path.read_text(encoding="utf-8"))
-    return data if isinstance(data, dict) else {}
-
-
-def write_meta(out: Path, meta: Mapping[str, Any]) -> None:
-    path = out / RUN_META
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(meta, indent=2), encoding="utf-8")
-    os.replace(tmp, path)  # atomic: never a half-written run.json
-
-
 def versions() -> dict[str, Any]:
     """The versions a run records: pw_ray, mujoco, ray, python and the git commit."""
     commit, dirty = git_commit()
@@ -342,46 +302,3 @@ def versions() -> dict[str, Any]:
         "git_commit": commit,
         "git_dirty": dirty,
     }
-
-
-def begin_session(
-    out: Path,
-    config: RunConfig,
-    source: str,
-    variants: Sequence[tuple[VariantConfig, dict[str, Any]]],
-    task_files: Mapping[str, str],
-    plan: Plan,
-) -> dict[str, Any]:
-    """Record this run in ``run.json`` (created if new); returns the metadata to finish later."""
-    out.mkdir(parents=True, exist_ok=True)
-    meta = read_meta(out)
-    session = {
-        "started": _now(),
-        "ended": None,
-        "config_source": source,
-        **versions(),
-        "code_version": code_version(),
-        "task_files": dict(task_files),
-        "planned": {"kept": plan.kept, "rerun": len(plan.stale), "new": plan.new},
-        "rerun_reasons": plan.reasons,
-    }
-    known = dict(meta.get("settings") or {})
-    for _variant, settings in variants:
-        known[settings_hash(settings)] = settings
-    meta.update({k: v for k, v in session.items() if k not in ("planned", "rerun_reasons")})
-    meta["variants"] = {v.name: settings_hash(s) for v, s in variants}
-    meta["config"] = config.model_dump(mode="json")
-    meta["settings"] = known
-    meta["sessions"] = [*(meta.get("sessions") or []), session]
-    meta.pop("config_hash", None)  # written by pw_ray before row identities; never checked again
-    write_meta(out, meta)
-    return meta
-
-
-def end_session(out: Path, meta: dict[str, Any], ran: int, interrupted: bool) -> None:
-    """Stamp the end time (and how the run ended) in ``run.json``."""
-    ended = _now()
-    meta["ended"] = ended
-    session = meta["sessions"][-1]
-    session.update({"ended": ended, "ran": ran, "interrupted": interrupted})
-    write_meta(out, meta)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import json
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -22,17 +21,8 @@ from typing import Any
 
 from pw_ray.agents.vlm import Ledger
 from pw_ray.bench import identity
+from pw_ray.bench.log import RESULTS, Row, RowError, RunFolder, RunMeta, Session, TraceTask, now
 from pw_ray.bench.progress import BenchProgress
-from pw_ray.bench.results import (
-    FAILURES,
-    RESULTS,
-    append_row,
-    lock_run,
-    read_rows,
-    row_status,
-    take_failed,
-    trace_dir,
-)
 from pw_ray.client import ParallelWorld, SolveProgress
 from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, VariantConfig
 from pw_ray.errors import BenchError, ConfigError, one_line
@@ -66,35 +56,35 @@ def _identity(variant: VariantConfig, task: TaskRecord, agents: str) -> dict[str
     }
 
 
-def row_of(variant: VariantConfig, task: TaskRecord, result: SolveResult, agents: str = "") -> dict[str, Any]:
+def row_of(variant: VariantConfig, task: TaskRecord, result: SolveResult, agents: str = "") -> Row:
     s = result.stats
-    return {
+    return Row(
         **_identity(variant, task, agents),
-        "status": "ok",
-        "answer": result.answer,
-        "parsed": list(result.parsed) if isinstance(result.parsed, tuple) else result.parsed,
-        "correct": result.correct,
-        "forced": result.forced,
-        "confidence": result.confidence,
-        "steps": s.steps,
-        "stop_reason": s.stop_reason,
-        "wall_s": round(s.wall_s, 4),
-        "busy_s": s.busy_s,
-        "sim_s": s.sim_s,
-        "agent_s": s.agent_s,
-        "limiter_wait_s": s.limiter_wait_s,
-        "agent_calls": s.agent_calls,
-        "model_calls": s.model_calls,
-        "input_tokens": s.input_tokens,
-        "output_tokens": s.output_tokens,
-        "rate_limited": s.rate_limited,
-        "unusable_replies": s.unusable_replies,
-        "refusals": s.refusals,
-        "cost": s.cost,
-        "renders": s.renders,
-        "candidates": s.candidates,
-        "duplicates_pruned": s.duplicates_pruned,
-    }
+        status="ok",
+        answer=result.answer,
+        parsed=list(result.parsed) if isinstance(result.parsed, tuple) else result.parsed,
+        correct=result.correct,
+        forced=result.forced,
+        confidence=result.confidence,
+        steps=s.steps,
+        stop_reason=s.stop_reason,
+        wall_s=round(s.wall_s, 4),
+        busy_s=s.busy_s,
+        sim_s=s.sim_s,
+        agent_s=s.agent_s,
+        limiter_wait_s=s.limiter_wait_s,
+        agent_calls=s.agent_calls,
+        model_calls=s.model_calls,
+        input_tokens=s.input_tokens,
+        output_tokens=s.output_tokens,
+        rate_limited=s.rate_limited,
+        unusable_replies=s.unusable_replies,
+        refusals=s.refusals,
+        cost=s.cost,
+        renders=s.renders,
+        candidates=s.candidates,
+        duplicates_pruned=s.duplicates_pruned,
+    )
 
 
 def failed_row(
@@ -105,37 +95,37 @@ def failed_row(
     wall_s: float,
     agents: str = "",
     spent: Ledger | None = None,
-) -> dict[str, Any]:
+) -> Row:
     """The row of a question that raised: the error, no verdict, and what it spent on model
     calls before it failed (``spent``; zero for offline agents).
 
     Counts are present so that every row has the same columns; tables must leave failed rows out
     of accuracy and means, and say how many they left out.
     """
-    return {
+    return Row(
         **_identity(variant, task, agents),
-        "status": "failed",
-        "error": {"type": type(exc).__name__, "message": one_line(exc), "step": step},
-        "answer": None,
-        "parsed": None,
-        "correct": None,
-        "confidence": None,
-        "forced": False,
-        "steps": 0,
-        "stop_reason": "failed",
-        "wall_s": round(wall_s, 4),
-        "agent_calls": 0,
-        "model_calls": spent.calls if spent else 0,
-        "input_tokens": spent.input_tokens if spent else 0,
-        "output_tokens": spent.output_tokens if spent else 0,
-        "rate_limited": spent.rate_limited if spent else 0,
-        "unusable_replies": spent.unusable_replies if spent else 0,
-        "refusals": spent.refusals if spent else 0,
-        "cost": spent.cost if spent else 0.0,
-        "renders": 0,
-        "candidates": 0,
-        "duplicates_pruned": 0,
-    }
+        status="failed",
+        error=RowError(type=type(exc).__name__, message=one_line(exc), step=step),
+        answer=None,
+        parsed=None,
+        correct=None,
+        confidence=None,
+        forced=False,
+        steps=0,
+        stop_reason="failed",
+        wall_s=round(wall_s, 4),
+        agent_calls=0,
+        model_calls=spent.calls if spent else 0,
+        input_tokens=spent.input_tokens if spent else 0,
+        output_tokens=spent.output_tokens if spent else 0,
+        rate_limited=spent.rate_limited if spent else 0,
+        unusable_replies=spent.unusable_replies if spent else 0,
+        refusals=spent.refusals if spent else 0,
+        cost=spent.cost if spent else 0.0,
+        renders=0,
+        candidates=0,
+        duplicates_pruned=0,
+    )
 
 
 class Interrupted(KeyboardInterrupt):
@@ -150,6 +140,7 @@ class BenchOutcome:
     skipped: int
     """Questions already done (``ok`` rows) when the run began."""
     rows: list[dict[str, Any]]
+    """Every row of results.jsonl after the run, as written."""
     errors: list[str]
     failed: int = 0
     """Questions of this run that failed (their rows say why; the next run retries them)."""
@@ -203,13 +194,13 @@ def run_bench(
         raise ConfigError(f"--max-failures must be at least 1, got {max_failures}")
     if client is not None and client.config != config:
         raise ConfigError("run_bench(client=...): the client was made from another config than the run's")
-    with lock_run(out):
-        return _run_locked(config, out, source, progress, max_failures, client)
+    with RunFolder(out).locked() as folder:
+        return _run_locked(config, folder, source, progress, max_failures, client)
 
 
 def _run_locked(
     config: RunConfig,
-    out: Path,
+    folder: RunFolder,
     source: str,
     progress: bool | None,
     max_failures: int | None,
@@ -220,13 +211,13 @@ def _run_locked(
     for name in sorted({v.agents or config.agents for v in bench.variants} - {"offline", "vlm"}):
         load_preset(name)  # a misspelt preset is the run's error, not a failure of every question
     tasks, errors = load_suites(bench.suites, skip_bad=bench.skip_bad, limit=bench.limit)
-    results_path = out / RESULTS
-    plan, variants = plan_bench(config, out, tasks, repair=True)
+    out = folder.root
+    plan, variants = plan_bench(config, folder, tasks, repair=True)
     # the retry rule: failed rows of this run's scope run again (others, e.g. of variants left
     # out with --variants, stay as they are)
-    retried = take_failed(results_path, {(r["variant"], r["task_id"]) for r in plan.failed})
-    meta = identity.begin_session(out, config, source, variants, identity.suite_hashes(bench.suites), plan)
-    identity.supersede(results_path, plan.stale)
+    retried = folder.take_failed({r.key for r in plan.failed})
+    meta = _begin_session(folder, config, source, variants, plan)
+    folder.supersede(plan.stale)
     todo = plan.todo
     counts = {v.name: sum(1 for w, _ in todo if w is v) for v in bench.variants}
     mode = bench.progress if progress is None else ("auto" if progress else "off")
@@ -235,18 +226,17 @@ def _run_locked(
     ]
     notes += [f"rerun because {reason}" for reason in plan.reasons]
     bar = BenchProgress(counts, config.concurrency, mode, bench.progress_every_s, notes=notes)
-    bar.seed(read_rows(results_path))  # kept rows: each variant's time per question, for the ETA
-    written: list[dict[str, Any]] = []
-    failures: list[dict[str, Any]] = []
+    bar.seed([r.data() for r in folder.rows()])  # kept rows: each variant's time per question, for the ETA
+    written: list[Row] = []
+    failures: list[RowError] = []  # of this run's failed questions
 
-    def record(row: dict[str, Any]) -> None:
-        row |= plan.stamps[(row["variant"], row["task_id"])]
-        if row_status(row) == "failed":
-            append_row(out / FAILURES, row)  # the history of every attempt; results.jsonl has the latest
-            failures.append(row)
-        append_row(results_path, row)  # last: a row means its trace is complete
+    def record(row: Row) -> None:
+        row = row.model_copy(update=plan.stamps[row.key])
+        folder.record(row)  # after its trace: a row means its trace is complete
+        if row.error is not None:
+            failures.append(row.error)
         written.append(row)
-        bar.update(row)
+        bar.update(row.data())
 
     async def run_all(pw: ParallelWorld) -> None:
         gate = asyncio.Semaphore(config.concurrency)
@@ -264,7 +254,7 @@ def _run_locked(
                         task, variant.method, searches[variant.name], variant.agents, progress=reached
                     )
                     if bench.traces:
-                        _write_trace(out, variant, task, result)
+                        _write_trace(folder, variant, task, result)
                     row = row_of(variant, task, result, agents)
                 except Exception as exc:  # one question's failure is its own row, not the run's end
                     took = time.perf_counter() - started
@@ -281,24 +271,24 @@ def _run_locked(
         interrupted = False
     except KeyboardInterrupt:
         raise Interrupted(
-            f"interrupted; the {len(written)} rows finished in this run are kept in {results_path} "
+            f"interrupted; the {len(written)} rows finished in this run are kept in {out / RESULTS} "
             "(rerun the same command to resume)"
         ) from None
     finally:
-        identity.end_session(out, meta, len(written), interrupted)
+        folder.end(meta, len(written), interrupted)
     stopped = None
     if max_failures is not None and len(failures) >= max_failures and len(written) < len(todo):
-        last = failures[-1]["error"]
+        last = failures[-1]
         stopped = (
             f"stopped after {len(failures)} failed questions (--max-failures {max_failures}); "
-            f"{len(todo) - len(written)} not started. Last error: {last['type']}: {last['message']}. "
+            f"{len(todo) - len(written)} not started. Last error: {last.type}: {last.message}. "
             f"Rerun to retry the failed ones."
         )
     return BenchOutcome(
         out,
         ran=len(written),
         skipped=plan.kept,
-        rows=read_rows(results_path),
+        rows=[r.data() for r in folder.rows()],
         errors=errors,
         failed=len(failures),
         retried=len(retried),
@@ -309,56 +299,44 @@ def _run_locked(
 
 
 def plan_bench(
-    config: RunConfig, out: Path, tasks: Sequence[TaskRecord], *, repair: bool = False
+    config: RunConfig, folder: RunFolder, tasks: Sequence[TaskRecord], *, repair: bool = False
 ) -> tuple[identity.Plan, list[tuple[VariantConfig, dict[str, Any]]]]:
-    """Which rows of ``out`` the run keeps and what it runs; ``repair`` cuts off a partial last row."""
+    """Which rows of ``folder`` the run keeps and what it runs; ``repair`` cuts off a partial last row."""
     variants = [(v, identity.variant_settings(config, v, variant_search(config, v))) for v in config.bench.variants]
-    rows = read_rows(out / RESULTS, repair=repair)
-    known = identity.read_meta(out).get("settings") or {}
-    return identity.plan_run(rows, variants, tasks, known), variants
+    known = folder.meta().settings
+    return identity.plan_run(folder.rows(repair=repair), variants, tasks, known), variants
 
 
-#: The first bytes of every JPEG file (its SOI marker).
-JPEG_MAGIC = b"\xff\xd8"
+def _begin_session(
+    folder: RunFolder,
+    config: RunConfig,
+    source: str,
+    variants: Sequence[tuple[VariantConfig, dict[str, Any]]],
+    plan: identity.Plan,
+) -> RunMeta:
+    """Record this run in ``run.json``: versions, task files, the settings of every variant, the plan."""
+    session = Session(
+        started=now(),
+        ended=None,
+        config_source=source,
+        **identity.versions(),
+        code_version=identity.code_version(),
+        task_files=identity.suite_hashes(config.bench.suites),
+        planned={"kept": plan.kept, "rerun": len(plan.stale), "new": plan.new},
+        rerun_reasons=plan.reasons,
+    )
+    hashes = {v.name: identity.settings_hash(s) for v, s in variants}
+    settings = {hashes[v.name]: s for v, s in variants}
+    return folder.begin(session, hashes, settings, config.model_dump(mode="json"))
 
 
-def _write_trace(out: Path, variant: VariantConfig, task: TaskRecord, result: SolveResult) -> None:
-    folder = trace_dir(out, variant.name, task.id)
-    folder.mkdir(parents=True, exist_ok=True)
-    images = []
-    for depth, data in enumerate(result.route_images):
-        # as the actors encoded them: JPEG, or PNG where provider.image_format asked for it
-        suffix = "jpg" if data.startswith(JPEG_MAGIC) else "png"
-        name = f"route_{depth:02d}.{suffix}"
-        (folder / name).write_bytes(data)
-        images.append(name)
-    thumbnails = {}
-    for node_id, jpeg in result.thumbnails.items():
-        name = f"thumb_{node_id:04d}.jpg"
-        (folder / name).write_bytes(jpeg)
-        thumbnails[str(node_id)] = name
-    trace = {
-        "variant": variant.name,
-        "task": {
-            "id": task.id,
-            "category": task.big_task,
-            "subcategory": task.small_task,
-            "question": task.question,
-            "options": task.options,
-            "answer": task.answer,
-        },
-        "result": result.to_dict(),
-        "route_images": images,
-        "thumbnails": thumbnails,
-    }
-    tmp = folder / "trace.json.tmp"
-    tmp.write_text(json.dumps(trace), encoding="utf-8")
-    tmp.replace(folder / "trace.json")
-
-
-def variants_in(rows: Sequence[dict[str, Any]]) -> list[str]:
-    seen: list[str] = []
-    for r in rows:
-        if r["variant"] not in seen:
-            seen.append(r["variant"])
-    return seen
+def _write_trace(folder: RunFolder, variant: VariantConfig, task: TaskRecord, result: SolveResult) -> None:
+    about = TraceTask(
+        id=task.id,
+        category=task.big_task,
+        subcategory=task.small_task,
+        question=task.question,
+        options=task.options,
+        answer=task.answer,
+    )
+    folder.write_trace(variant.name, about, result.to_dict(), result.route_images, result.thumbnails)

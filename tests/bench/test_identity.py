@@ -10,7 +10,8 @@ import yaml
 
 from pw_ray import RunConfig, load_tasks
 from pw_ray.bench import read_rows, run_bench
-from pw_ray.bench.identity import SUPERSEDED, settings_hash, task_hash, variant_settings
+from pw_ray.bench.identity import settings_hash, task_hash, variant_settings
+from pw_ray.bench.log import SUPERSEDED
 from pw_ray.bench.runner import variant_search
 from pw_ray.errors import ConfigError
 from pw_ray.overrides import apply_sets, select_variants, set_limit

@@ -121,7 +121,7 @@ def test_busy_time_is_preferred_and_labelled_when_every_row_has_it() -> None:
 
 def test_summary_md_states_exclusions_and_intervals(tmp_path: Path) -> None:
     paths = write_report(synthetic_run(tmp_path))
-    markdown = paths["summary_md"].read_text()
+    markdown = paths.summary_md.read_text()
     assert "left out: 1 failed, 1 without ground truth" in markdown
     assert "| Cat A | Sub 1 | 33.3% [6.1%–79.2%] 1/3 | 100.0% [34.2%–100.0%] 2/2 (+1 failed) |" in markdown
     assert "| ParallelWorld vs Passive | 3 | 2 | 0 | 1 | 0 | 0.5 |" in markdown
@@ -173,14 +173,14 @@ def _inside(report: Path, page: Path, src: str) -> bool:
 
 def test_index_has_rendered_tables_plots_and_failed_rows(tmp_path: Path) -> None:
     paths = write_report(synthetic_run(tmp_path))
-    report = paths["html"].parent
-    text = paths["html"].read_text()
+    report = paths.html.parent
+    text = paths.html.read_text()
     page = Page(text)
     assert {"table1", "table2", "paired", "variants", "failed", "questions", "exclusions"} <= page.ids()
     assert not page.find("pre") and not page.find("script")
     assert "| category |" not in text  # tables are HTML, not Markdown
     plots = page.find("img", "plot")
-    assert len(plots) == 2 and all(_inside(report, paths["html"], p["src"]) for p in plots)
+    assert len(plots) == 2 and all(_inside(report, paths.html, p["src"]) for p in plots)
     svgs = {Path(p["src"]).name: (report / p["src"]).read_text() for p in plots}
     assert all(svg.lstrip().startswith("<?xml") and "<svg" in svg for svg in svgs.values())
     assert "ParallelWorld (n=3)" in svgs["accuracy_vs_time.svg"]
@@ -196,8 +196,8 @@ def test_index_has_rendered_tables_plots_and_failed_rows(tmp_path: Path) -> None
 
 def test_question_page_compares_methods_and_draws_the_tree(tmp_path: Path) -> None:
     paths = write_report(synthetic_run(tmp_path))
-    report = paths["html"].parent
-    index = Page(paths["html"].read_text())
+    report = paths.html.parent
+    index = Page(paths.html.read_text())
     href = next(a["href"] for a in index.find("a") if a["href"].startswith("q/a1-"))
     path = report / href.split("#")[0]
     text = path.read_text()
@@ -238,7 +238,7 @@ def test_question_page_compares_methods_and_draws_the_tree(tmp_path: Path) -> No
 def test_page_names_cannot_collide_or_leave_the_report(tmp_path: Path) -> None:
     rows = [row("Passive", "a 1", True), row("Passive", "a_1", False), row("Passive", "a..", True)]
     paths = write_report(write_run(tmp_path, rows, []))
-    pages = sorted(p.name for p in (paths["html"].parent / "q").glob("*.html"))
+    pages = sorted(p.name for p in (paths.html.parent / "q").glob("*.html"))
     assert len(pages) == 3 and all(".." not in p and "/" not in p for p in pages)
 
 
@@ -253,11 +253,11 @@ def test_a_failed_run_alone_still_reports(tmp_path: Path) -> None:
         "error": {"type": "PoolError", "message": "no actor", "step": None},
     }
     paths = write_report(write_run(tmp_path, [failed_row("Passive", "a1"), minimal], []))
-    summary = json.loads(paths["summary_json"].read_text())
+    summary = json.loads(paths.summary_json.read_text())
     assert summary["table1"][-1]["Passive"]["n"] == 0 and summary["failed_rows"] == 2
     assert summary["table2"][-1]["K=2"]["n"] == 0 and summary["table2"][-1]["K=2"]["time_s"] is None
     assert summary["paired"] == [] and summary["per_variant"]["K=2"]["failed"] == 1
-    index = paths["html"].read_text()
+    index = paths.html.read_text()
     assert "failed" in Page(index).ids() and "PoolError" in index and "no actor" in index
 
 
@@ -270,7 +270,7 @@ def test_a_real_run_reports_the_tree_thumbnails_and_every_method(tmp_path: Path)
     out = tmp_path / "run"
     run_bench(RunConfig.from_yaml(config), out, progress=False)
     paths = write_report(out)
-    report = paths["html"].parent
+    report = paths.html.parent
     (page_path,) = (report / "q").glob("*.html")
     text = page_path.read_text()
     page = Page(text)

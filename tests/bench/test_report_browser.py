@@ -89,7 +89,7 @@ def test_index_and_a_question_page_render_without_errors(browser: Any, tmp_path:
 
     paths = write_report(synthetic_run(tmp_path))
     _errors(browser)
-    _open(browser, paths["html"].resolve().as_uri())
+    _open(browser, paths.html.resolve().as_uri())
     for table in ("table1", "table2", "paired", "variants", "failed", "questions"):
         rows = browser.find_elements(By.CSS_SELECTOR, f"table#{table} tbody tr")
         assert rows and all(r.is_displayed() for r in rows), table

@@ -31,7 +31,7 @@ def test_a_search_row_and_trace_hold_plain_strings() -> None:
     result = asyncio.run(
         ParallelWorldSearch(cfg, agents(ScriptedVerifier(), ScriptedAnswerer([("x", 0.1)]))).solve(TASK, world)
     )
-    saved = _json(row_of(VariantConfig(name="ParallelWorld"), TASK, result))
+    saved = _json(row_of(VariantConfig(name="ParallelWorld"), TASK, result).data())
     assert saved["stop_reason"] == "budget"
     trace = _json(result.to_dict())
     assert trace["stats"]["stop_reason"] == "budget" and trace["stats"]["replay_mismatches"] == 1
@@ -43,7 +43,7 @@ def test_a_search_row_and_trace_hold_plain_strings() -> None:
 def test_an_active_row_names_the_invalid_action_stop(tmp_path: Path) -> None:
     offline = agents(ScriptedVerifier(), ScriptedAnswerer([("x", 0.1)]), ScriptedPolicy([move(L)]))
     result = asyncio.run(active(TASK, FakeWorld(), offline, ActiveConfig()))  # offered: A, B, C
-    saved = _json(row_of(VariantConfig(name="Active", method="active"), TASK, result))
+    saved = _json(row_of(VariantConfig(name="Active", method="active"), TASK, result).data())
     assert saved["stop_reason"] == "invalid action" and saved["stop_reason"] in get_args(StopReason)
     # a row written before stop reasons were a closed set still loads, its reason as written
     (tmp_path / "results.jsonl").write_text(

@@ -20,7 +20,7 @@ import pytest
 
 from pw_ray import ParallelWorld
 from pw_ray.bench import read_rows, run_bench
-from pw_ray.bench.results import FAILURES, LOCK, RESULTS
+from pw_ray.bench.log import FAILURES, LOCK, RESULTS
 from pw_ray.cli import main
 from pw_ray.errors import BenchError, RenderError, RunLockedError
 from pw_ray.overrides import select_variants
@@ -220,6 +220,6 @@ def test_a_failed_row_keeps_what_the_question_spent_on_models() -> None:
     spent.add(Reply("x", Usage(100, 20), "m", cost=0.01))
     task = load_tasks("builtin:mini")[0]
     row = failed_row(VariantConfig(name="A", method="active"), task, RenderError("boom"), 2, 1.0, "vlm", spent)
-    assert (row["model_calls"], row["input_tokens"], row["output_tokens"], row["cost"]) == (3, 100, 20, 0.01)
+    assert (row.model_calls, row.input_tokens, row.output_tokens, row.cost) == (3, 100, 20, 0.01)
     offline = failed_row(VariantConfig(name="A", method="active"), task, RenderError("boom"), 2, 1.0)
-    assert (offline["model_calls"], offline["cost"]) == (0, 0.0)
+    assert (offline.model_calls, offline.cost) == (0, 0.0)

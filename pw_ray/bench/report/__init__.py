@@ -2,7 +2,8 @@
 
 Modules: ``data`` (rows as flat dicts, CSV), ``stats`` (Wilson intervals, exact paired tests),
 ``tables`` (the summary), ``markdown`` (summary.md), ``plots`` (SVG), ``treesvg`` (the search
-tree) and ``pages`` (HTML).
+tree) and ``pages`` (HTML). The run folder is read through :class:`~pw_ray.bench.log.RunFolder`;
+what this module writes (:class:`ReportPaths` and ``report/``) is output, never the log.
 """
 
 from __future__ import annotations
@@ -10,27 +11,39 @@ from __future__ import annotations
 import json
 import posixpath
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pw_ray.bench.log import RunFolder, Trace
 from pw_ray.bench.report.data import COLUMNS, load_results, normalize, to_csv
 from pw_ray.bench.report.markdown import to_markdown
 from pw_ray.bench.report.pages import index_page, question_page, slug
 from pw_ray.bench.report.plots import accuracy_vs_time
 from pw_ray.bench.report.tables import summarize
-from pw_ray.bench.results import RESULTS, RUN_META, iter_traces, read_rows
 
-__all__ = ["COLUMNS", "load_results", "summarize", "to_csv", "to_markdown", "write_report"]
+__all__ = ["COLUMNS", "ReportPaths", "load_results", "summarize", "to_csv", "to_markdown", "write_report"]
 
 
-def write_report(run_dir: Path) -> dict[str, Path]:
+@dataclass(frozen=True)
+class ReportPaths:
+    """The files :func:`write_report` wrote."""
+
+    summary_md: Path
+    summary_json: Path
+    csv: Path
+    html: Path
+    """report/index.html; the question pages, plots and images are beside it."""
+
+
+def write_report(run_dir: str | Path) -> ReportPaths:
     """Write summary.md, summary.json, results.csv and report/ (index.html, plots/, a page per question).
 
     The report folder stands on its own: the images it shows are copied into it.
     """
     run_dir = Path(run_dir)
-    raw = read_rows(run_dir / RESULTS)
-    rows = [normalize(r) for r in raw]
+    folder = RunFolder(run_dir)
+    rows = [normalize(r.data()) for r in folder.rows()]
     summary = summarize(rows)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
     (run_dir / "summary.md").write_text(to_markdown(summary), encoding="utf-8")
@@ -46,17 +59,13 @@ def write_report(run_dir: Path) -> dict[str, Path]:
 
     variants = list(dict.fromkeys(r["variant"] for r in rows))
     rows_by_key = {(r["variant"], r["task_id"]): r for r in rows}
-    traces: dict[tuple[str, str], tuple[Path, dict[str, Any]]] = {}
-    for folder, trace in iter_traces(run_dir):
-        task = trace.get("task") or {}
-        if "variant" in trace and "id" in task:
-            traces[(trace["variant"], str(task["id"]))] = (folder, trace)
+    traces = {(trace.variant, trace.task.id): (path, trace) for path, trace in folder.traces()}
     tasks: dict[str, dict[str, Any]] = {}
     for r in rows:
         tasks.setdefault(r["task_id"], {"id": r["task_id"], "category": r["category"], "subcategory": r["subcategory"]})
     for (_, task_id), (_, trace) in traces.items():
         if task_id in tasks:
-            tasks[task_id] = {**tasks[task_id], **trace["task"], "id": task_id}
+            tasks[task_id] = {**tasks[task_id], **trace.task.model_dump(exclude_unset=True), "id": task_id}
 
     questions = []
     for task_id, task in tasks.items():
@@ -70,20 +79,13 @@ def write_report(run_dir: Path) -> dict[str, Path]:
             entries.append((v, rows_by_key.get((v, task_id)), found[1] if found else None, prefix))
         (report / "q" / f"{stem}.html").write_text(question_page(task, entries), encoding="utf-8")
         questions.append((task_id, task["category"], task["subcategory"], f"q/{stem}.html"))
-    meta_path = run_dir / RUN_META
-    meta = json.loads(meta_path.read_text(encoding="utf-8")) if meta_path.is_file() else {}
-    index = index_page(summary, meta, sorted(plots), questions, rows_by_key, variants)
+    index = index_page(summary, folder.meta().data(), sorted(plots), questions, rows_by_key, variants)
     (report / "index.html").write_text(index, encoding="utf-8")
-    return {
-        "summary_md": run_dir / "summary.md",
-        "summary_json": run_dir / "summary.json",
-        "csv": run_dir / "results.csv",
-        "html": report / "index.html",
-    }
+    return ReportPaths(run_dir / "summary.md", run_dir / "summary.json", run_dir / "results.csv", report / "index.html")
 
 
-def _copy_images(folder: Path, trace: dict[str, Any], dest: Path) -> None:
-    names = [*trace.get("route_images", []), *(trace.get("thumbnails") or {}).values()]
+def _copy_images(folder: Path, trace: Trace, dest: Path) -> None:
+    names = [*trace.route_images, *trace.thumbnails.values()]
     if names:
         dest.mkdir(parents=True, exist_ok=True)
     for name in names:

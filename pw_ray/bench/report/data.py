@@ -9,43 +9,26 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from pw_ray.bench.results import RESULTS, BenchError, read_rows
+from pw_ray.bench.log import DETAIL_FIELDS, RESULTS, Row, RowError, RunFolder
+from pw_ray.errors import BenchError
 
-COLUMNS = (
-    "variant",
-    "method",
-    "agents",
-    "width",
-    "task_id",
-    "category",
-    "subcategory",
-    "status",
-    "forced",
-    "correct",
-    "counted",
-    "answer",
-    "parsed",
-    "confidence",
-    "steps",
-    "stop_reason",
-    "wall_s",
-    "busy_s",
-    "agent_calls",
-    "model_calls",
-    "input_tokens",
-    "output_tokens",
-    "rate_limited",
-    "unusable_replies",
-    "refusals",
-    "cost",
-    "renders",
-    "candidates",
-    "duplicates_pruned",
-    "error_type",
-    "error_message",
-    "error_step",
-)
-"""The leading columns of :func:`load_results`, in order (any other fields a row has follow, sorted).
+
+def _columns() -> tuple[str, ...]:
+    out: list[str] = []
+    for name in Row.model_fields:
+        if name == "error":
+            out += [f"error_{key}" for key in RowError.model_fields]
+        elif name not in DETAIL_FIELDS:
+            out.append(name)
+        if name == "correct":
+            out.append("counted")  # derived: whether the row enters accuracy
+    return tuple(out)
+
+
+COLUMNS = _columns()
+"""The leading columns of :func:`load_results`, in order: the fields of :class:`~pw_ray.bench.log.Row`
+but its details, ``error`` flattened, ``counted`` after ``correct`` (any other fields a row has
+follow, sorted).
 
 ``status`` is ``ok`` or ``failed`` (rows written before failures were recorded are ``ok``);
 ``forced`` is True when the answer came from the forced final choice at the step budget;
@@ -90,10 +73,10 @@ def load_results(run_dir: str | Path) -> list[dict[str, Any]]:
     ``pandas.DataFrame(load_results("runs/mini"))`` gives one row per (variant, question); see
     :data:`COLUMNS` for what the columns mean.
     """
-    path = Path(run_dir) / RESULTS
-    if not path.is_file():
+    folder = RunFolder(run_dir)
+    if not folder.has_results():
         raise BenchError(f"{run_dir} has no {RESULTS}: run `pw-ray bench --out {run_dir}` first")
-    rows = [normalize(r) for r in read_rows(path)]
+    rows = [normalize(r.data()) for r in folder.rows()]
     columns = columns_of(rows)
     return [{key: row.get(key) for key in columns} for row in rows]
 

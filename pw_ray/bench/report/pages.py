@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from html import escape
 from typing import Any
 
+from pw_ray.bench.log import Trace
 from pw_ray.bench.report.markdown import (
     cost_text,
     exclusions_text,
@@ -249,7 +250,7 @@ def index_page(
 
 def question_page(
     task: dict[str, Any],
-    entries: Sequence[tuple[str, dict[str, Any] | None, dict[str, Any] | None, str]],
+    entries: Sequence[tuple[str, dict[str, Any] | None, Trace | None, str]],
 ) -> str:
     """``entries``: (variant, row, trace, image folder prefix) for every variant in order."""
     parts = [
@@ -299,7 +300,7 @@ def question_page(
     return page(f"{task['id']}", "".join(parts))
 
 
-def _variant_section(variant: str, row: dict[str, Any] | None, trace: dict[str, Any] | None, prefix: str) -> str:
+def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | None, prefix: str) -> str:
     anchor = f"v-{slug(variant)}"
     parts = [f"<section id='{anchor}'><h2>{esc(variant)} {verdict_html(row)}</h2>"]
     if row is not None and row["status"] != "ok":
@@ -309,7 +310,7 @@ def _variant_section(variant: str, row: dict[str, Any] | None, trace: dict[str, 
     if trace is None:
         parts.append("<p class='na'>No trace.</p></section>")
         return "".join(parts)
-    result = trace.get("result") or {}
+    result = trace.result
     stats = result.get("stats") or {}
     parts.append(
         f"<p><b>Answer:</b> {esc(result.get('answer'))} (confidence {number_text(result.get('confidence'), 2)}) · "
@@ -320,7 +321,7 @@ def _variant_section(variant: str, row: dict[str, Any] | None, trace: dict[str, 
         parts.append(f"<p><b>Reasoning:</b></p><pre class='reason'>{esc(result['reasoning'])}</pre>")
     nodes = result.get("nodes") or []
     steps = result.get("steps") or []
-    thumbs = trace.get("thumbnails") or {}
+    thumbs = trace.thumbnails
     by_id = {n["id"]: n for n in nodes}
     final_leaf = steps[-1]["kept"][0] if steps and steps[-1].get("kept") else None
     final = route_ids(nodes, final_leaf)
@@ -393,11 +394,11 @@ def _variant_section(variant: str, row: dict[str, Any] | None, trace: dict[str, 
                 ],
             )
         )
-    if trace.get("route_images"):
+    if trace.route_images:
         parts.append("<h3>Route images</h3><div class='route'>")
         parts += [
             f"<img src='{esc(prefix + posixpath.basename(name))}' alt='route depth {i}'>"
-            for i, name in enumerate(trace["route_images"])
+            for i, name in enumerate(trace.route_images)
         ]
         parts.append("</div>")
     parts.append("</section>")
