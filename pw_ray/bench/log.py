@@ -96,9 +96,10 @@ class Row(BaseModel):
     output_tokens: int | None = None
     rate_limited: int | None = None
     unusable_replies: int = 0
-    """Billed replies whose content could not be used (0 on rows written before it was counted)."""
+    """Replies (billed where the provider said so) whose content could not be used; 0 on rows
+    written before they were counted."""
     refusals: int = 0
-    """Calls the model refused (0 on rows written before it was counted)."""
+    """Calls the model refused, or a content filter withheld; 0 on rows written before they were counted."""
     cost: float | None = None
     """Dollars; ``None`` when a model has no price."""
     renders: int | None = None

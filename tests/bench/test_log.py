@@ -17,7 +17,9 @@ from typing import Any
 
 import pytest
 
-from pw_ray.bench import load_results
+from pw_ray import load_tasks
+from pw_ray.agents.vlm import Ledger
+from pw_ray.bench import COLUMNS, load_results
 from pw_ray.bench.log import (
     FAILURES,
     LOG_FORMAT,
@@ -32,8 +34,10 @@ from pw_ray.bench.log import (
     Session,
     TraceTask,
 )
+from pw_ray.bench.runner import failed_row
 from pw_ray.cli import main
-from pw_ray.errors import BenchError, RunLockedError
+from pw_ray.config import VariantConfig
+from pw_ray.errors import BenchError, RenderError, RunLockedError
 
 FIXTURE = Path(__file__).parent / "fixtures" / "run-0.1.0"
 PASSIVE_FAILED = ("Passive", "occlusion-001")
@@ -345,3 +349,17 @@ def test_rows_take_the_defaults_of_fields_they_were_written_without() -> None:
     assert row.data() == {"variant": "A", "task_id": "t"}  # written back as it was
     assert Row.model_validate({"variant": "A", "task_id": "t", "later": 1}).data()["later"] == 1  # kept, not dropped
     assert _failed().error == RowError(type="RenderError", message="boom", step=None)
+
+
+def test_replies_that_could_not_be_used_and_refusals_are_row_fields_and_columns(tmp_path: Path, old_run: Path) -> None:
+    assert COLUMNS[COLUMNS.index("rate_limited") :][:3] == ("rate_limited", "unusable_replies", "refusals")
+    rows = RunFolder(old_run).rows()
+    assert all((r.unusable_replies, r.refusals) == (0, 0) for r in rows)  # 0.1.0 did not count them
+    assert all("refusals" not in r.data() for r in rows)  # and its rows are written back without them
+    spent = Ledger(calls=3, unusable_replies=2, refusals=1)
+    task = load_tasks("builtin:mini")[0]
+    row = failed_row(VariantConfig(name="A", method="active"), task, RenderError("boom"), 2, 1.0, "vlm", spent)
+    with RunFolder(tmp_path / "new").locked() as folder:
+        folder.record(row)
+    (loaded,) = load_results(tmp_path / "new")
+    assert (loaded["unusable_replies"], loaded["refusals"]) == (2, 1)
