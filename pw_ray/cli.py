@@ -167,11 +167,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     """Write summary.md, summary.json and report/index.html from a results folder."""
     from pw_ray.bench import write_report
     from pw_ray.bench.log import RESULTS
-    from pw_ray.errors import PwRayError
+    from pw_ray.errors import BenchError
 
     run = Path(args.run)
     if not (run / RESULTS).is_file():
-        raise PwRayError(f"{run} has no {RESULTS}: run `pw-ray bench --out {run}` first")
+        raise BenchError(f"{run} has no {RESULTS}: run `pw-ray bench --out {run}` first")
     paths = write_report(run)
     if args.csv == "-":
         sys.stdout.write(paths.csv.read_text(encoding="utf-8"))  # only the CSV, for pipes
@@ -367,3 +367,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())  # so that the final flush at exit cannot fail again
         return 141
+    except OSError as exc:  # an output path that cannot be written (--out names a file, a full disk)
+        print(f"pw-ray: error: {exc}", file=sys.stderr)
+        return 2

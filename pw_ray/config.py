@@ -29,6 +29,16 @@ MAX_RENDER_WIDTH, MAX_RENDER_HEIGHT = 1280, 960
 _VALIDATING: ContextVar[bool] = ContextVar("pw_ray_config_validating", default=False)
 
 
+def _text_keys(data: Any, source: str, path: str = "") -> None:
+    """Every mapping key is text: pydantic passes nested sections to ``__init__`` as keyword
+    arguments, which would fail with a TypeError on a YAML key such as ``1:``."""
+    items = data.items() if isinstance(data, dict) else enumerate(data) if isinstance(data, list | tuple) else ()
+    for key, value in items:
+        if isinstance(data, dict) and not isinstance(key, str):
+            raise ConfigError(f"{source}: {path}{key!r}: keys must be text, got {type(key).__name__}")
+        _text_keys(value, source, f"{path}{key}.")
+
+
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, use_attribute_docstrings=True)
 
@@ -39,6 +49,7 @@ class _Section(BaseModel):
         if _VALIDATING.get():
             super().__init__(**data)
             return
+        _text_keys(data, f"{type(self).__name__}(...)")
         token = _VALIDATING.set(True)
         try:
             super().__init__(**data)
@@ -428,7 +439,7 @@ class RunConfig(_Section):
         path = Path(path)
         try:
             raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-        except OSError as exc:
+        except (OSError, UnicodeDecodeError) as exc:
             raise ConfigError(f"{path}: cannot read config: {exc}") from exc
         except yaml.YAMLError as exc:
             raise ConfigError(f"{path}: invalid YAML: {exc}") from exc
@@ -450,6 +461,7 @@ SectionT = TypeVar("SectionT", bound=_Section)
 
 def validate(model: type[SectionT], data: Any, source: str) -> SectionT:
     """``model.model_validate(data)``; errors are one ConfigError naming ``source`` and each key."""
+    _text_keys(data, source)
     token = _VALIDATING.set(True)
     try:
         return model.model_validate(data)

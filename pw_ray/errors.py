@@ -28,8 +28,12 @@ translated at the boundary (``raise ... from exc``) so callers need to catch onl
     └── BenchError               a benchmark run cannot go on (a bad results file, a task id twice)
         └── RunLockedError       another ``pw-ray bench`` holds the results folder (names its pid)
 
-The tree is closed: no other module defines a :class:`PwRayError` subclass, and every public
-entry point raises only these for bad input. An error raised inside a Ray actor reaches the
+    KeyboardInterrupt
+    └── Interrupted              Ctrl-C stopped a ``pw-ray bench``; says what was kept (exit code 130)
+
+:class:`Interrupted` is no error, so it stays under :class:`KeyboardInterrupt` (code that stops
+on Ctrl-C still stops). The tree is closed: no other module defines an exception class, and
+every public entry point raises only these for bad input (``tests/faults/test_bad_input.py``). An error raised inside a Ray actor reaches the
 caller as its own class with its own message (the simulator pool and the VLM client unwrap
 Ray's ``RayTaskError``); :func:`one_line` gives any error's message as one line for result rows.
 """
@@ -158,3 +162,7 @@ class RunLockedError(BenchError):
     def __init__(self, message: str, *, pid: int | None = None) -> None:
         super().__init__(message)
         self.pid = pid
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a run; the message says what was kept. Not an error: exit code 130."""

@@ -25,7 +25,7 @@ from pw_ray.bench.log import RESULTS, Row, RowError, RunFolder, RunMeta, Session
 from pw_ray.bench.progress import BenchProgress
 from pw_ray.client import ParallelWorld, SolveProgress
 from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, VariantConfig
-from pw_ray.errors import BenchError, ConfigError, one_line
+from pw_ray.errors import BenchError, ConfigError, Interrupted, one_line
 from pw_ray.search.result import SolveResult
 from pw_ray.tasks.loader import load_tasks
 from pw_ray.tasks.records import TaskRecord
@@ -126,10 +126,6 @@ def failed_row(
         candidates=0,
         duplicates_pruned=0,
     )
-
-
-class Interrupted(KeyboardInterrupt):
-    """Ctrl-C stopped a run; the message says what was kept. Not an error: exit code 130."""
 
 
 @dataclass

@@ -238,9 +238,9 @@ def _parse_count(labels: list[str], values: list[str], text: str) -> str | None:
         if re.search(rf"(?<!\w){phrase}(?!\w)", n) and not (phrase == "no" and numbers):
             numbers.add(value)
     if not numbers and values:
-        picked = _label(labels, values, text)
+        picked = _as_int(_label(labels, values, text) or "")  # options that are no numbers pick none
         if picked is not None:
-            numbers = {int(picked)}
+            numbers = {picked}
     if len(numbers) != 1:
         return None
     (value,) = numbers

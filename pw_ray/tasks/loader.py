@@ -33,6 +33,8 @@ def load_tasks(source: str | Path, *, skip_bad: bool = False) -> TaskList:
     record id and the field; with ``skip_bad=True`` bad records are left out and their errors
     are listed in ``TaskList.errors`` while the rest load.
     """
+    if not isinstance(source, (str, Path)):
+        raise TaskError(f"task source must be 'builtin', 'builtin:<tier>' or a path, got {type(source).__name__}")
     if isinstance(source, str) and (source == "builtin" or source.startswith("builtin:")):
         from pw_ray.tasks.suite import builtin_tasks
 

@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from pw_ray.config import WorldConfig
 from pw_ray.errors import TaskError
 from pw_ray.tasks.references import check_reference_images
+from pw_ray.world.actions import parse_allowed
 from pw_ray.world.registry import ObjectSpec
 
 if TYPE_CHECKING:
@@ -49,6 +50,12 @@ class MujocoSpec(BaseModel):
     """Registry names of the task-relevant objects (what the verifier should look for)."""
     reference_images: tuple[str, ...] = ()
     """Reference image files (relative to the task file) shown to every agent."""
+
+    @field_validator("actions")
+    @classmethod
+    def _known_kinds(cls, actions: tuple[str, ...]) -> tuple[str, ...]:
+        parse_allowed(actions)  # an unknown kind fails as the record loads, naming file and record
+        return actions
 
 
 class TaskRecord(BaseModel):
@@ -209,4 +216,6 @@ def _describe(err: Any, prefix: str = "") -> str:
         return f"unknown field {key!r}"
     if err["type"] == "missing":
         return f"field {key!r} is missing"
+    if err["type"] == "value_error" and "error" in err.get("ctx", {}):
+        return f"field {key!r}: {err['ctx']['error']}"  # our validators' own words
     return f"field {key!r}: {err['msg']}"

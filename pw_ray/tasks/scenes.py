@@ -30,7 +30,7 @@ def load_task_scene(task: TaskRecord, config: WorldConfig) -> Scene:
     if spec.camera is not None:
         try:
             start = CameraPose.from_dict(spec.camera)
-        except (KeyError, ValueError, TypeError) as exc:
+        except TaskError as exc:
             raise TaskError(f"{where}: metadata.mujoco.camera: {exc}") from exc
     if spec.scene.startswith(BUILTIN_SCENE_PREFIX):
         built = builtin_scene(spec.scene[len(BUILTIN_SCENE_PREFIX) :])

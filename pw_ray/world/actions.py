@@ -14,10 +14,11 @@ Every action has a canonical ``name`` that :meth:`Action.parse` reads back::
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import Enum
 
-from pw_ray.errors import ActionParseError
+from pw_ray.errors import ActionParseError, ConfigError
 
 
 class Kind(str, Enum):
@@ -123,3 +124,24 @@ class Action:
 def camera_actions() -> list[Action]:
     """All camera actions, in their canonical order."""
     return [Action(k) for k in Kind if k.is_camera]
+
+
+def parse_allowed(allowed: Iterable[str] | None) -> frozenset[Kind]:
+    """Action kinds from names: ``camera`` (all camera actions), a kind such as ``pick_up``, or ``all``."""
+    if allowed is None:
+        return frozenset(Kind)
+    if isinstance(allowed, str):  # iterating it would read "camera" as six one-letter kinds
+        raise ConfigError(f"allowed actions must be a list of kinds, got the string {allowed!r}")
+    kinds: set[Kind] = set()
+    for item in allowed:
+        if item == "all":
+            kinds.update(Kind)
+        elif item == "camera":
+            kinds.update(CAMERA_KINDS)
+        else:
+            try:
+                kinds.add(Kind(item))
+            except ValueError:
+                choices = ", ".join(["all", "camera"] + [k.value for k in Kind])
+                raise ConfigError(f"unknown action kind {item!r} in allowed actions (choose from {choices})") from None
+    return frozenset(kinds)

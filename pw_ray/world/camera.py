@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pw_ray.errors import TaskError
 from pw_ray.world.actions import Kind
 
 #: Decimal places positions are rounded to after a move, so that a move and its reverse
@@ -65,15 +66,21 @@ class CameraPose:
         return {"pos": list(self.pos), "yaw": self.yaw, "pitch": self.pitch}
 
     @classmethod
-    def from_dict(cls, data: dict[str, object]) -> CameraPose:
+    def from_dict(cls, data: object) -> CameraPose:
+        """A pose from ``{pos: [x, y, z], yaw: deg, pitch: deg}``; a bad one is a :class:`TaskError`."""
+        if not isinstance(data, dict):
+            raise TaskError(f"camera pose must be a mapping with 'pos', 'yaw', 'pitch', got {data!r:.80}")
+        unknown = sorted(str(k) for k in set(data) - {"pos", "yaw", "pitch"})
+        if unknown:
+            raise TaskError(f"camera pose has unknown key(s) {unknown} (known: pos, yaw, pitch)")
+        if "pos" not in data:
+            raise TaskError("camera pose needs 'pos': [x, y, z]")
         pos = data["pos"]
         if not isinstance(pos, (list, tuple)) or len(pos) != 3:
-            raise ValueError(f"camera 'pos' must be 3 numbers, got {pos!r}")
-        yaw = data.get("yaw", 0.0)
-        pitch = data.get("pitch", 0.0)
-        if not isinstance(yaw, (int, float)) or not isinstance(pitch, (int, float)):
-            raise ValueError(f"camera 'yaw' and 'pitch' must be numbers, got {yaw!r}, {pitch!r}")
-        return cls(pos=(float(pos[0]), float(pos[1]), float(pos[2])), yaw=float(yaw), pitch=float(pitch))
+            raise TaskError(f"camera 'pos' must be 3 numbers, got {pos!r:.80}")
+        x, y, z = (_number(v, "'pos'") for v in pos)
+        yaw, pitch = _number(data.get("yaw", 0.0), "'yaw'"), _number(data.get("pitch", 0.0), "'pitch'")
+        return cls(pos=(x, y, z), yaw=yaw, pitch=pitch)
 
     @classmethod
     def looking_at(cls, pos: tuple[float, float, float], target: tuple[float, float, float]) -> CameraPose:
@@ -82,6 +89,13 @@ class CameraPose:
         yaw = math.degrees(math.atan2(d[1], d[0]))
         pitch = math.degrees(math.atan2(d[2], math.hypot(d[0], d[1])))
         return cls(pos=pos, yaw=round(yaw, 6), pitch=round(pitch, 6))
+
+
+def _number(value: object, what: str) -> float:
+    # bools are ints to Python, but never a coordinate
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise TaskError(f"camera {what}: expected a finite number, got {value!r:.40}")
+    return float(value)
 
 
 def move_delta(pose: CameraPose, kind: Kind, step: float) -> np.ndarray | None:

@@ -25,8 +25,8 @@ import mujoco
 import numpy as np
 
 from pw_ray.config import RunConfig, WorldConfig
-from pw_ray.errors import ActionNotExecutable, ConfigError, PwRayError
-from pw_ray.world.actions import CAMERA_KINDS, PHYSICAL_KINDS, PUSH_DIRECTIONS, Action, Kind, camera_actions
+from pw_ray.errors import ActionNotExecutable, ConfigError, SceneError
+from pw_ray.world.actions import PHYSICAL_KINDS, PUSH_DIRECTIONS, Action, Kind, camera_actions, parse_allowed
 from pw_ray.world.camera import CameraPose, move_delta
 from pw_ray.world.observation import Needs, Observation
 from pw_ray.world.render import SceneRenderer
@@ -56,23 +56,12 @@ class SceneSource(Protocol):
     def load_scene(self, config: WorldConfig) -> Scene: ...
 
 
-def parse_allowed(allowed: Iterable[str] | None) -> frozenset[Kind]:
-    """Action kinds from names: ``camera`` (all camera actions), a kind such as ``pick_up``, or ``all``."""
-    if allowed is None:
-        return frozenset(Kind)
-    kinds: set[Kind] = set()
-    for item in allowed:
-        if item == "all":
-            kinds.update(Kind)
-        elif item == "camera":
-            kinds.update(CAMERA_KINDS)
-        else:
-            try:
-                kinds.add(Kind(item))
-            except ValueError:
-                choices = ", ".join(["all", "camera"] + [k.value for k in Kind])
-                raise ConfigError(f"unknown action kind {item!r} in allowed actions (choose from {choices})") from None
-    return frozenset(kinds)
+def _world_config(config: WorldConfig | RunConfig | None) -> WorldConfig:
+    if isinstance(config, RunConfig):
+        return config.world
+    if config is not None and not isinstance(config, WorldConfig):
+        raise ConfigError(f"config must be a WorldConfig or a RunConfig, got {type(config).__name__}")
+    return config or WorldConfig()
 
 
 class Simulator:
@@ -85,9 +74,7 @@ class Simulator:
         *,
         allowed_actions: Iterable[str] | None = None,
     ) -> None:
-        if isinstance(config, RunConfig):
-            config = config.world
-        self.config: WorldConfig = config or WorldConfig()
+        self.config: WorldConfig = _world_config(config)
         self.scene = scene
         self.model = scene.model
         self.data = mujoco.MjData(scene.model)
@@ -119,7 +106,7 @@ class Simulator:
     @classmethod
     def for_task(cls, task: SceneSource, config: WorldConfig | RunConfig | None = None) -> Simulator:
         """A simulator for a task record (or any :class:`SceneSource`)."""
-        world = config.world if isinstance(config, RunConfig) else (config or WorldConfig())
+        world = _world_config(config)
         return cls(task.load_scene(world), world, allowed_actions=task.allowed_actions)
 
     @classmethod
@@ -133,7 +120,7 @@ class Simulator:
         **scene_options: Any,
     ) -> Simulator:
         """A simulator for a bare scene: a :class:`Scene`, a built-in scene id, MJCF text or a file path."""
-        world = config.world if isinstance(config, RunConfig) else (config or WorldConfig())
+        world = _world_config(config)
         if isinstance(scene, Scene):
             return cls(scene, world, allowed_actions=allowed_actions)
         if isinstance(scene, str) and "<" not in scene:
@@ -141,6 +128,10 @@ class Simulator:
 
             source = builtin_scene(scene)
             return cls(source.load_scene(world), world, allowed_actions=allowed_actions or source.allowed_actions)
+        if not isinstance(scene, (str, Path)):
+            raise SceneError(
+                f"scene must be a Scene, a built-in scene id, MJCF text or a path, got {type(scene).__name__}"
+            )
         compiled = load_scene(scene, registry, camera=world.camera, **scene_options)
         return cls(compiled, world, allowed_actions=allowed_actions)
 
@@ -166,6 +157,13 @@ class Simulator:
         """Render passes made so far."""
         return self._renderer.passes
 
+    def _needs(self, needs: Needs | None) -> Needs:
+        if needs is None:
+            return self.needs
+        if not isinstance(needs, Needs):
+            raise ConfigError(f"needs must be a pw_ray.world.observation.Needs, got {type(needs).__name__}")
+        return needs
+
     def reset(self, needs: Needs | None = None) -> Transition:
         """The scene's initial state, settled to rest, and the start view."""
         mujoco.mj_resetData(self.model, self.data)
@@ -173,7 +171,7 @@ class Simulator:
         self._set_camera(p)
         _, steps, at_rest = self._settle(None, p, None)
         ws = self._capture(Interaction(), p)
-        return self._transition(ws, None, needs or self.needs, steps=steps, at_rest=at_rest)
+        return self._transition(ws, None, self._needs(needs), steps=steps, at_rest=at_rest)
 
     def restore(self, state: bytes) -> WorldState:
         """Load ``state`` into this simulator's MjData (validated) and run ``mj_forward``."""
@@ -185,7 +183,7 @@ class Simulator:
     def observe(self, state: bytes, needs: Needs | None = None) -> Observation:
         """Render ``state`` without acting."""
         ws = self.restore(state)
-        return self._renderer.render(self.data, ws.p, needs or self.needs)
+        return self._renderer.render(self.data, ws.p, self._needs(needs))
 
     def actions(self, state: bytes) -> list[Action]:
         """The executable actions in ``state``, in a stable order (camera first)."""
@@ -197,7 +195,7 @@ class Simulator:
         ``needs`` says what to render and ship (default :attr:`needs`); the intermediate frames of
         a physical action are kept when ``needs.frames`` is set.
         """
-        needs = needs or self.needs
+        needs = self._needs(needs)
         act, child, frames, steps, at_rest = self._act(state, action, needs if needs.frames else None)
         return self._transition(child, act, needs, frames=frames, steps=steps, at_rest=at_rest)
 
@@ -455,7 +453,7 @@ class Simulator:
         """A point near the top edge of the slope's upper face, and the face's gradient."""
         boxes = [g for g in slope.geom_ids if self.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX]
         if not boxes:
-            raise PwRayError(f"slope {slope.name!r} needs a box geom to define its surface")
+            raise SceneError(f"slope {slope.name!r} needs a box geom to define its surface")
         g = boxes[0]
         rot = self.data.geom_xmat[g].reshape(3, 3)
         half = self.model.geom_size[g]

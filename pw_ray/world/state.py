@@ -21,7 +21,7 @@ import msgpack
 import mujoco
 import numpy as np
 
-from pw_ray.errors import StateFormatError, StateMismatchError, StateVersionError
+from pw_ray.errors import StateFormatError, StateMismatchError, StateVersionError, TaskError
 from pw_ray.world.camera import CameraPose
 
 STATE_FORMAT = "pw_ray.state"
@@ -154,7 +154,7 @@ def decode_state(blob: bytes, fingerprint: str, state_size: int, objects: Mappin
     )
     try:
         p = CameraPose.from_dict(_field(payload, "p", dict))
-    except (KeyError, ValueError, TypeError) as exc:
+    except TaskError as exc:
         raise StateFormatError(f"field 'p': {exc}") from exc
     omega_raw = _field(payload, "omega", dict)
     if set(omega_raw) != set(objects):
