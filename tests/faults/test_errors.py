@@ -25,17 +25,26 @@ def _subclasses(cls: type) -> Iterator[type]:
 
 
 def test_the_tree_is_closed_and_drawn() -> None:
+    defined: list[type] = []
     for module in pkgutil.walk_packages(pw_ray.__path__, "pw_ray."):
         if not module.name.endswith("__main__"):  # importing it would run the command
-            importlib.import_module(module.name)
+            mod = importlib.import_module(module.name)
+            defined += [
+                c
+                for c in vars(mod).values()
+                if isinstance(c, type) and issubclass(c, BaseException) and c.__module__ == module.name
+            ]
     # Ray re-raises an actor's error as a class it makes on the fly, RayTaskError(TheError),
     # deriving from both; those wrappers are Ray's, made by earlier tests in this process
     tree = [c for c in _subclasses(PwRayError) if not c.__name__.startswith("RayTaskError(")]
     assert {"PoolError", "UnknownTaskKey", "BenchError", "RunLockedError", "ConfigError"} <= {c.__name__ for c in tree}
+    assert errors.Interrupted in defined and set(tree) <= set(defined)
     drawing = errors.__doc__ or ""
-    for cls in tree:
+    for cls in defined:
         assert cls.__module__ == "pw_ray.errors", f"{cls.__qualname__} is defined in {cls.__module__}"
-        assert f"── {cls.__name__} " in drawing, f"{cls.__name__} is missing from the tree in errors.py's docstring"
+        assert cls is PwRayError or f"── {cls.__name__} " in drawing, (
+            f"{cls.__name__} is missing from the tree in errors.py's docstring"
+        )
     # the old homes still export them, as the same classes
     from pw_ray.bench import BenchError
     from pw_ray.cluster import PoolError
