@@ -15,7 +15,6 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from pw_ray.errors import ConfigError
-from pw_ray.world.observation import Channel
 
 #: The ``anthropic-version`` header the current anthropic SDK sends (``_constants.py``; the SDK
 #: range is pinned in pyproject's test extras and checked by tests/vlm/test_sdk_types.py).
@@ -25,6 +24,10 @@ ANTHROPIC_API_VERSION = "2026-10-21"
 #: least this size (``world/scene.py``), and MuJoCo cannot render beyond its buffer.
 MAX_RENDER_WIDTH, MAX_RENDER_HEIGHT = 1280, 960
 
+
+#: An observation channel (``world.observation`` renders and ships them). Defined here, at the
+#: bottom, so that loading a config imports no numpy or Pillow.
+Channel = Literal["rgb", "depth", "segmentation"]
 
 _VALIDATING: ContextVar[bool] = ContextVar("pw_ray_config_validating", default=False)
 

@@ -9,11 +9,11 @@ from typing import Literal
 
 import numpy as np
 
+from pw_ray.config import Channel
 from pw_ray.errors import ConfigError, RenderError
 from pw_ray.world.camera import CameraPose
 from pw_ray.world.imaging import decode_image, encode_png
 
-Channel = Literal["rgb", "depth", "segmentation"]
 ImageFormat = Literal["none", "jpeg", "png"]
 CHANNELS: tuple[Channel, ...] = ("rgb", "depth", "segmentation")
 
