@@ -7,6 +7,7 @@ to :class:`RunConfig` rather than inventing separate configuration objects.
 
 from __future__ import annotations
 
+import warnings
 from contextvars import ContextVar
 from pathlib import Path
 from typing import Any, Literal, TypeVar
@@ -29,7 +30,9 @@ MAX_RENDER_WIDTH, MAX_RENDER_HEIGHT = 1280, 960
 #: bottom, so that loading a config imports no numpy or Pillow.
 Channel = Literal["rgb", "depth", "segmentation"]
 
-_VALIDATING: ContextVar[bool] = ContextVar("pw_ray_config_validating", default=False)
+#: Where the config being validated comes from (a file, ``--set ...``, ``RunConfig(...)``), while
+#: a validation runs; ``None`` outside one.
+_SOURCE: ContextVar[str | None] = ContextVar("pw_ray_config_source", default=None)
 
 
 def _text_keys(data: Any, source: str, path: str = "") -> None:
@@ -49,17 +52,18 @@ class _Section(BaseModel):
         # keyword construction (``RunConfig(pool={...})``) is public API, so its errors are
         # ConfigErrors; pydantic also calls this for nested sections, whose errors the outermost
         # validation reports with the whole key path
-        if _VALIDATING.get():
+        if _SOURCE.get() is not None:
             super().__init__(**data)
             return
-        _text_keys(data, f"{type(self).__name__}(...)")
-        token = _VALIDATING.set(True)
+        source = f"{type(self).__name__}(...)"
+        _text_keys(data, source)
+        token = _SOURCE.set(source)
         try:
             super().__init__(**data)
         except ValidationError as exc:
-            raise ConfigError(format_validation_error(exc, f"{type(self).__name__}(...)")) from exc
+            raise ConfigError(format_validation_error(exc, source)) from exc
         finally:
-            _VALIDATING.reset(token)
+            _SOURCE.reset(token)
 
 
 class RenderConfig(_Section):
@@ -210,11 +214,13 @@ class SearchConfig(_Section):
     speculate: bool = True
     """Run the answer call for step t while step t+1 expands; results are identical either way."""
     route_images: bool = False
-    """Return the final route's images in ``SolveResult.route_images`` (for traces): encoded on the
-    actors, as the VLM saw them (``provider.image_format``) or, for agents that read raw arrays, JPEG."""
+    """Return the final route's images in ``SolveResult.route_images``: encoded on the actors, as
+    the VLM saw them (``provider.image_format``) or, for agents that read raw arrays, JPEG.
+    ``pw-ray bench`` writes them next to each trace, and turns this on unless the config sets it."""
     thumbnails: int = Field(0, ge=0, le=1280)
     """Keep a JPEG of every rendered candidate, at most this many pixels on its longer side, in
-    ``SolveResult.thumbnails`` (for traces and the report); 0 = off."""
+    ``SolveResult.thumbnails``; 0 = off. ``pw-ray bench`` writes them next to each trace for the
+    report's tree: 96 unless the config sets it, and none where ``route_images`` is off."""
 
 
 class ActiveConfig(_Section):
@@ -386,12 +392,8 @@ class BenchConfig(_Section):
     skip_bad: bool = False
     """Leave out bad task records (listed in the log) instead of stopping."""
     traces: bool = True
-    """Write a trace per (variant, question): tree, route, checkpoints."""
-    images: bool = True
-    """Write the route's images next to each trace (JPEG, or PNG where ``provider.image_format`` asks)."""
-    thumbnails: int = Field(96, ge=0, le=1280)
-    """With ``images``: also write a JPEG thumbnail of every candidate of the tree (longer side in
-    pixels; 0 = off) next to each trace, for the report's tree."""
+    """Write a trace per (variant, question): tree, route, checkpoints, and the images that
+    ``search.route_images`` and ``search.thumbnails`` keep."""
 
     @field_validator("variants")
     @classmethod
@@ -436,6 +438,28 @@ class RunConfig(_Section):
     bench: BenchConfig = BenchConfig()
     """Benchmark runs (``pw-ray bench``)."""
 
+    @model_validator(mode="before")
+    @classmethod
+    def _renamed_keys(cls, data: Any) -> Any:
+        """Old configs load: a renamed key moves to its new name, with a warning that names both."""
+        if not isinstance(data, dict):
+            return data
+        for old, new in RENAMED_KEYS.items():
+            (old_section, old_key), (new_section, new_key) = old.split("."), new.split(".")
+            section, target = data.get(old_section), data.get(new_section, {})
+            if not isinstance(section, dict) or old_key not in section or not isinstance(target, dict):
+                continue  # nothing to move, or a section of the wrong type, which validation reports
+            if new_key in target:
+                raise ValueError(f"{old} is the old name of {new}: set only {new}")
+            warnings.warn(
+                f"{_SOURCE.get() or '<config>'}: {old} is deprecated, use {new} (it loads as {new} for now)",
+                FutureWarning,
+                stacklevel=2,
+            )
+            rest = {k: v for k, v in section.items() if k != old_key}
+            data = {**data, old_section: rest, new_section: {**target, new_key: section[old_key]}}
+        return data
+
     @classmethod
     def from_yaml(cls, path: str | Path) -> RunConfig:
         """Load a YAML file; errors name the file and the offending key."""
@@ -456,6 +480,12 @@ class RunConfig(_Section):
         return validate(cls, data, source)
 
 
+#: Old key -> new key: an old config still loads, with a FutureWarning naming both.
+RENAMED_KEYS = {
+    "bench.images": "search.route_images",  # one setting had two names; the search's is the one it reads
+    "bench.thumbnails": "search.thumbnails",
+}
+
 Section = _Section
 """The base of every config section (unknown keys are errors; frozen)."""
 
@@ -465,24 +495,26 @@ SectionT = TypeVar("SectionT", bound=_Section)
 def validate(model: type[SectionT], data: Any, source: str) -> SectionT:
     """``model.model_validate(data)``; errors are one ConfigError naming ``source`` and each key."""
     _text_keys(data, source)
-    token = _VALIDATING.set(True)
+    token = _SOURCE.set(source)
     try:
         return model.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc, source)) from exc
     finally:
-        _VALIDATING.reset(token)
+        _SOURCE.reset(token)
 
 
 def format_validation_error(exc: ValidationError, source: str) -> str:
     """One line per problem: ``source: key.path: message``."""
     lines = []
     for err in exc.errors():
-        key = ".".join(str(part) for part in err["loc"]) or "<root>"
+        key = ".".join(str(part) for part in err["loc"])
         if err["type"] == "extra_forbidden":
-            lines.append(f"{source}: unknown key '{key}'")
+            renamed = f" (renamed to {RENAMED_KEYS[key]})" if key in RENAMED_KEYS else ""
+            lines.append(f"{source}: unknown key '{key}'{renamed}")
         elif err["type"] == "value_error" and "error" in err.get("ctx", {}):
-            lines.append(f"{source}: {key}: {err['ctx']['error']}")  # our validators' own words
+            where = f"{key}: " if key else ""
+            lines.append(f"{source}: {where}{err['ctx']['error']}")  # our validators' own words
         else:
-            lines.append(f"{source}: {key}: {err['msg']}")
+            lines.append(f"{source}: {key or '<root>'}: {err['msg']}")
     return "\n".join(lines)

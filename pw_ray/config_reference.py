@@ -15,7 +15,7 @@ from typing import Any
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined, to_jsonable_python
 
-from pw_ray.config import RunConfig
+from pw_ray.config import RENAMED_KEYS, RunConfig
 
 HEADER = """# Configuration reference
 
@@ -84,7 +84,22 @@ def _sections(model: type[BaseModel], prefix: str, out: list[str], seen: set[typ
             _sections(sub, sub_prefix, out, seen)
 
 
+def _renamed(out: list[str]) -> None:
+    out += [
+        "## Renamed keys",
+        "",
+        "An old config still loads: each old key is read as its new name, with a `FutureWarning` that",
+        "names both. Setting both is an error.",
+        "",
+        "| old key | new key |",
+        "|---|---|",
+        *(f"| `{old}` | `{new}` |" for old, new in RENAMED_KEYS.items()),
+        "",
+    ]
+
+
 def reference_markdown() -> str:
     out = [HEADER]
     _sections(RunConfig, "", out, set())
+    _renamed(out)
     return "\n".join(out).rstrip() + "\n"

@@ -9,12 +9,13 @@ its own, so an error names the assignment and the key.
 from __future__ import annotations
 
 import copy
+import warnings
 from collections.abc import Iterable, Sequence
 from typing import Any
 
 import yaml
 
-from pw_ray.config import RunConfig
+from pw_ray.config import RENAMED_KEYS, RunConfig
 from pw_ray.errors import ConfigError
 
 
@@ -32,6 +33,9 @@ def apply_sets(config: RunConfig, assignments: Iterable[str]) -> RunConfig:
             raise ConfigError(f"{where}: the value is not valid YAML: {exc}") from exc
         if isinstance(value, bool) and text.strip().lower() not in ("true", "false"):
             value = text.strip()  # YAML 1.1 reads off/on/yes/no as booleans; here they stay words
+        if key in RENAMED_KEYS:  # set under its new name, which the loaded config may already set
+            warnings.warn(f"{where}: {key} is deprecated, use {RENAMED_KEYS[key]}", FutureWarning, stacklevel=2)
+            key = RENAMED_KEYS[key]
         # Only the keys the config set explicitly are carried over, so that what was left to a
         # default stays a default: a provider preset is merged under the keys set here, and a
         # full dump would set every provider key and replace the preset with the defaults.

@@ -102,3 +102,59 @@ def test_a_row_identity_is_unique_in_the_bench_config(tmp_path: Path) -> None:
     path.write_text("bench:\n  suites: [builtin:mini, builtin:mini]\n")
     with pytest.raises(ConfigError, match=r"bench\.yaml: bench\.suites: \['builtin:mini'\] listed more than once"):
         RunConfig.from_yaml(path)
+
+
+def test_an_old_config_with_bench_images_loads_as_the_search_settings(tmp_path: Path) -> None:
+    path = tmp_path / "old.yaml"
+    path.write_text("search: {max_steps: 3}\nbench:\n  images: false\n  thumbnails: 48\n  limit: 2\n")
+    with pytest.warns(FutureWarning) as caught:
+        cfg = RunConfig.from_yaml(path)
+    messages = [str(w.message) for w in caught]
+    assert any("old.yaml" in m and "bench.images" in m and "search.route_images" in m for m in messages), messages
+    assert any("bench.thumbnails" in m and "search.thumbnails" in m for m in messages), messages
+    assert (cfg.search.route_images, cfg.search.thumbnails, cfg.search.max_steps) == (False, 48, 3)
+    assert cfg.bench.limit == 2 and {"route_images", "thumbnails"} <= cfg.search.model_fields_set
+    new = RunConfig.from_dict(
+        {"search": {"max_steps": 3, "route_images": False, "thumbnails": 48}, "bench": {"limit": 2}}
+    )
+    assert cfg == new
+
+
+def test_an_old_key_and_its_new_name_together_are_an_error(tmp_path: Path) -> None:
+    path = tmp_path / "both.yaml"
+    path.write_text("search: {route_images: true}\nbench: {images: false}\n")
+    with pytest.raises(ConfigError, match=r"both\.yaml: bench\.images is the old name of search\.route_images"):
+        RunConfig.from_yaml(path)
+    with pytest.raises(ConfigError, match=r"bench\.thumbnails is the old name of search\.thumbnails"):
+        RunConfig.from_dict({"search": {"thumbnails": 0}, "bench": {"thumbnails": 96}})
+    # where the old key cannot move (its new section is already built), the error says where it went
+    from pw_ray.config import SearchConfig
+
+    with pytest.raises(ConfigError, match=r"unknown key 'bench\.images' \(renamed to search\.route_images\)"):
+        RunConfig(search=SearchConfig(), bench={"images": True})  # type: ignore[arg-type]
+
+
+def test_set_an_old_key_sets_the_new_one() -> None:
+    from pw_ray.overrides import apply_sets
+
+    cfg = RunConfig.from_dict({"search": {"route_images": True}})
+    with pytest.warns(FutureWarning, match=r"bench\.images is deprecated, use search\.route_images"):
+        cfg = apply_sets(cfg, ["bench.images=false"])
+    assert cfg.search.route_images is False
+
+
+def test_bench_traces_keep_images_unless_the_config_says_otherwise() -> None:
+    from pw_ray.bench.runner import BENCH_THUMBNAILS, variant_search
+
+    def kept(search: dict[str, object]) -> tuple[bool, int]:
+        cfg = RunConfig.from_dict({"search": search})
+        s = variant_search(cfg, cfg.bench.variants[0])
+        return s.route_images, s.thumbnails
+
+    # what the old bench.images (default true) and bench.thumbnails (default 96) gave
+    assert kept({}) == (True, BENCH_THUMBNAILS) == (True, 96)
+    assert kept({"thumbnails": 32}) == (True, 32)
+    assert kept({"route_images": False}) == (False, 0)
+    assert kept({"route_images": False, "thumbnails": 32}) == (False, 0)  # thumbnails only with images
+    assert kept({"route_images": True, "thumbnails": 0}) == (True, 0)
+    assert RunConfig().search.route_images is False  # the Python API keeps nothing unless asked

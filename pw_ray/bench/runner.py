@@ -31,12 +31,17 @@ from pw_ray.tasks.loader import load_tasks
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.vlm.presets import load_preset
 
+#: What a bench trace keeps where the config leaves ``search.route_images`` and
+#: ``search.thumbnails`` unset: the route's images, and a thumbnail of this size of every candidate.
+BENCH_THUMBNAILS = 96
+
 
 def variant_search(config: RunConfig, variant: VariantConfig) -> SearchConfig:
-    images = config.bench.images
-    search = config.search.model_copy(
-        update={"route_images": images, "thumbnails": config.bench.thumbnails if images else 0}
-    )
+    """The variant's search settings: ``config.search`` with its fixed K, and what its traces keep."""
+    search, given = config.search, config.search.model_fields_set
+    images = search.route_images if "route_images" in given else True
+    thumbnails = (search.thumbnails if "thumbnails" in given else BENCH_THUMBNAILS) if images else 0
+    search = search.model_copy(update={"route_images": images, "thumbnails": thumbnails})
     if variant.fixed_k is not None:
         search = search.model_copy(update={"schedule": ScheduleConfig(kind="fixed", fixed_k=variant.fixed_k)})
     return search

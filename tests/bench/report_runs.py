@@ -18,13 +18,11 @@ agents: offline
 concurrency: 2
 pool: {backend: local}
 world: {render: {width: 96, height: 72}}
-search: {max_steps: 2}
+search: {max_steps: 2, route_images: true, thumbnails: 32}
 active: {max_steps: 2}
 bench:
   suites: [builtin:mini]
   limit: 1
-  images: true
-  thumbnails: 32
   variants:
     - {name: Passive, method: passive}
     - {name: Active, method: active}

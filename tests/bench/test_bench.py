@@ -21,12 +21,11 @@ agents: offline
 concurrency: 2
 pool: {backend: local}
 world: {render: {width: 160, height: 120}}
-search: {max_steps: 4}
+search: {max_steps: 4, route_images: false}
 active: {max_steps: 4}
 bench:
   suites: [builtin:mini]
   limit: 3
-  images: false
   variants:
     - {name: Passive, method: passive}
     - {name: Active, method: active}

@@ -95,10 +95,10 @@ agents: offline
 concurrency: 2
 pool: {backend: local}
 world: {render: {width: 96, height: 72}}
+search: {route_images: false}
 active: {max_steps: 2}
 bench:
   suites: [%s]
-  images: false
   variants:
     - {name: Passive, method: passive}
     - {name: Active, method: active}

@@ -42,9 +42,9 @@ def config(suites: Sequence[Path | str], *, variants: Sequence[dict[str, Any]] =
         "concurrency": 2,
         "pool": {"backend": "local"},
         "world": {"render": {"width": 96, "height": 72}},
-        "search": {"max_steps": 2},
+        "search": {"max_steps": 2, "route_images": False},
         "active": {"max_steps": 2},
-        "bench": {"suites": [str(s) for s in suites], "images": False, "variants": list(variants)},
+        "bench": {"suites": [str(s) for s in suites], "variants": list(variants)},
     }
     for key, value in extra.items():
         data[key] = {**data[key], **value} if isinstance(data.get(key), dict) else value
