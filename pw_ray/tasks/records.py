@@ -57,6 +57,11 @@ class MujocoSpec(BaseModel):
         parse_allowed(actions)  # an unknown kind fails as the record loads, naming file and record
         return actions
 
+    @property
+    def builtin_id(self) -> str | None:
+        """The built-in scene's id where ``scene`` is ``builtin:<scene id>``, else ``None``."""
+        return self.scene[len(BUILTIN_SCENE_PREFIX) :] if self.scene.startswith(BUILTIN_SCENE_PREFIX) else None
+
 
 class TaskRecord(BaseModel):
     """One question. Build with :func:`pw_ray.load_tasks` or :meth:`from_record`."""

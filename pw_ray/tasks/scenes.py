@@ -7,14 +7,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pw_ray.config import WorldConfig
 from pw_ray.errors import TaskError
-from pw_ray.tasks.records import BUILTIN_SCENE_PREFIX, TaskRecord
 from pw_ray.world.builtin import builtin_scene
 from pw_ray.world.camera import CameraPose
 from pw_ray.world.registry import ObjectSpec
 from pw_ray.world.scene import Scene, load_scene
+
+if TYPE_CHECKING:  # records.py imports this module when a record builds its world
+    from pw_ray.tasks.records import TaskRecord
 
 
 def load_task_scene(task: TaskRecord, config: WorldConfig) -> Scene:
@@ -32,8 +35,8 @@ def load_task_scene(task: TaskRecord, config: WorldConfig) -> Scene:
             start = CameraPose.from_dict(spec.camera)
         except TaskError as exc:
             raise TaskError(f"{where}: metadata.mujoco.camera: {exc}") from exc
-    if spec.scene.startswith(BUILTIN_SCENE_PREFIX):
-        built = builtin_scene(spec.scene[len(BUILTIN_SCENE_PREFIX) :])
+    if spec.builtin_id is not None:
+        built = builtin_scene(spec.builtin_id)
         mjcf: str | Path = built.mjcf
         objects: Sequence[ObjectSpec] = spec.objects or built.registry
         start = start or built.start_camera
