@@ -1,4 +1,4 @@
-"""The ParallelWorld search driver (DESIGN section 1), free of Ray and MuJoCo.
+"""The ParallelWorld search driver (docs/search.md, "The algorithm in the code"), free of Ray and MuJoCo.
 
 At step t every retained branch is expanded with every executable action; the verifier orders
 the candidates; the first K_t are kept, replayed from their parents' snapshots, and the answer

@@ -1,5 +1,6 @@
-"""The search layer imports without Ray and MuJoCo (DESIGN section 2: dependencies point down), and
-a driver on the Ray pool without MuJoCo."""
+"""The search layer imports without Ray and MuJoCo, and a driver on the Ray pool without MuJoCo.
+
+Which layer may import which is tests/test_layers.py; this checks what importing one loads."""
 
 from __future__ import annotations
 
