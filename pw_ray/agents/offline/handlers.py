@@ -17,7 +17,17 @@ import numpy as np
 
 from pw_ray.agents.base import AnswerReply, Question, View
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration, confidence
-from pw_ray.agents.offline.kinds import QuestionKind
+from pw_ray.agents.offline.kinds import (
+    FAR_WORDS,
+    HIDDEN_WORDS,
+    HOLD_WORDS,
+    INSIDE_WORDS,
+    LOW_WORDS,
+    ON_WORDS,
+    RELATION_WORDS,
+    QuestionKind,
+    counted_phrase,
+)
 from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
 from pw_ray.agents.offline.scene import (
     Region,
@@ -89,12 +99,6 @@ def _unknown(why: str) -> AnswerReply:
 
 
 # -- identify ---------------------------------------------------------------------------------
-
-HIDDEN_WORDS = frozenset({"hidden", "behind", "occluded", "obscured", "concealed", "covered"})
-INSIDE_WORDS = frozenset({"inside", "in", "within", "contained"})
-ON_WORDS = frozenset({"on", "atop", "onto"})
-HOLD_WORDS = frozenset({"hold", "holds", "holding", "contain", "contains", "containing"})
-RELATION_WORDS = HIDDEN_WORDS | INSIDE_WORDS | ON_WORDS | HOLD_WORDS
 
 
 def _segment_hits_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
@@ -176,36 +180,6 @@ def _inside(p: Percept, box: Percept) -> bool:
 
 # -- count ------------------------------------------------------------------------------------
 
-_COUNT_END = {
-    "are",
-    "is",
-    "can",
-    "do",
-    "does",
-    "did",
-    "in",
-    "on",
-    "there",
-    "inside",
-    "under",
-    "behind",
-    "at",
-    "near",
-    "of",
-}
-
-
-def _count_phrase(text: str) -> list[str]:
-    words = tokens(text)
-    if "many" not in words:
-        return []
-    out = []
-    for w in words[words.index("many") + 1 :]:
-        if w in _COUNT_END:
-            break
-        out.append(w)
-    return out
-
 
 def largest_square(mask: np.ndarray) -> int:
     """Side (cells) of the largest axis-aligned square of True cells in a 2-D mask."""
@@ -240,7 +214,7 @@ def largest_hole(surface: Surface, height: float, route: Sequence[View], cal: Ca
 def count(ev: Evidence) -> AnswerReply:
     """Distinct objects matching the counted phrase; trusted once no unobserved patch of the
     surfaces they stand on is wide enough to hide one more of them."""
-    phrase = _count_phrase(ev.question.text)
+    phrase = counted_phrase(tokens(ev.question.text))
     counted = [p for p in ev.seen.values() if phrase and mentioned(p, phrase)]
     if not counted:
         return _unknown(f"no {' '.join(phrase) or 'matching object'} seen yet")
@@ -340,7 +314,7 @@ def distance(ev: Evidence) -> AnswerReply:
         return _unknown("the reference or an option has not been seen")
     ref = refs[0]
     dists = {o: float(np.linalg.norm((p.centroid - ref.centroid)[:2])) for o, p in options if p is not None}
-    far = bool({"farther", "farthest", "further", "furthest"} & set(tokens(ev.question.text)))
+    far = bool(FAR_WORDS & set(tokens(ev.question.text)))
     ordered = sorted(dists, key=dists.__getitem__, reverse=far)
     pick = ordered[0]
     margin = abs(dists[ordered[1]] - dists[pick]) if len(ordered) > 1 else math.inf
@@ -367,7 +341,7 @@ def height(ev: Evidence) -> AnswerReply:
         if s is None or float(p.lo[2]) - s.level > ev.cal.voxel or not p.top_seen:
             bounded.add(o)
         heights[o] = float(p.hi[2]) - (s.level if s is not None else float(p.lo[2]))
-    low = bool({"shorter", "shortest", "lower", "lowest"} & set(tokens(ev.question.text)))
+    low = bool(LOW_WORDS & set(tokens(ev.question.text)))
     ordered = sorted(heights, key=heights.__getitem__, reverse=not low)
     pick = ordered[0]
     # a lower bound can still grow: it rules out being the shortest, never being the tallest

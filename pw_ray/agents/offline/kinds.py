@@ -1,7 +1,14 @@
-"""Question kinds: the one place that reads a question's wording to decide how to answer it."""
+"""Question kinds, and every word of a question's wording the offline agents act on.
+
+:func:`classify` reads which kind a question is; the word sets below also say what turns a kind
+(farther or nearer, shorter or taller, the relation an ``identify`` question describes, the
+phrase a count counts), and the handlers read them from here. Which *objects* a question names
+is not wording: ``scene.py`` matches names against what was seen.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from enum import Enum
 
 from pw_ray.agents.base import Question
@@ -23,15 +30,44 @@ class QuestionKind(str, Enum):
     """Which option an object described by the question is (e.g. the occluded one)."""
 
 
-DISTANCE_WORDS = frozenset({"closer", "closest", "nearer", "nearest", "farther", "farthest", "further", "furthest"})
-HEIGHT_WORDS = frozenset({"taller", "tallest", "shorter", "shortest", "higher", "highest", "lower", "lowest"})
+FAR_WORDS = frozenset({"farther", "farthest", "further", "furthest"})
+"""A distance question asks for the farthest option when it says one of these, else the nearest."""
+DISTANCE_WORDS = frozenset({"closer", "closest", "nearer", "nearest"}) | FAR_WORDS
+LOW_WORDS = frozenset({"shorter", "shortest", "lower", "lowest"})
+"""A height question asks for the shortest option when it says one of these, else the tallest."""
+HEIGHT_WORDS = frozenset({"taller", "tallest", "higher", "highest"}) | LOW_WORDS
 SLIDING_WORDS = frozenset({"slide", "slides", "sliding", "roll", "rolls", "rolling", "slip", "slips"})
 CONTACT_WORDS = frozenset({"touch", "touching", "touches", "contact"})
 FIT_WORDS = frozenset({"fit", "fits"})
 
+#: The relations an ``identify`` question describes its object by (hidden behind X, inside X, on
+#: X, holding X); the objects named after the first of them are its references.
+HIDDEN_WORDS = frozenset({"hidden", "behind", "occluded", "obscured", "concealed", "covered"})
+INSIDE_WORDS = frozenset({"inside", "in", "within", "contained"})
+ON_WORDS = frozenset({"on", "atop", "onto"})
+HOLD_WORDS = frozenset({"hold", "holds", "holding", "contain", "contains", "containing"})
+RELATION_WORDS = HIDDEN_WORDS | INSIDE_WORDS | ON_WORDS | HOLD_WORDS
+
+#: Words that end the phrase a count question counts ("how many red cubes are on the table").
+COUNT_END = frozenset(
+    {"are", "is", "can", "do", "does", "did", "in", "on", "there", "inside", "under", "behind", "at", "near", "of"}
+)
+
 
 def words(text: str) -> list[str]:
     return normalize(text).split()
+
+
+def counted_phrase(words: Sequence[str]) -> list[str]:
+    """The words after ``many`` up to the first of :data:`COUNT_END` (``[]`` without ``many``)."""
+    if "many" not in words:
+        return []
+    out = []
+    for w in words[list(words).index("many") + 1 :]:
+        if w in COUNT_END:
+            break
+        out.append(w)
+    return out
 
 
 def classify(question: Question) -> QuestionKind:
