@@ -1,42 +1,10 @@
 """Valid(ŷ; q): map a free-text answer into the task's answer space, deterministically.
 
-:func:`parse_answer` returns the normalized answer, or ``None`` when the text is invalid. It
-never raises on arbitrary text and never calls a model. The rules, in order:
-
-1. **Normalize**: lower case; ``_``, ``-`` and ``/`` as spaces; every other punctuation mark
-   dropped; whitespace collapsed. So an answer reads the same inside a sentence with its
-   punctuation (``"There are 4."``, ``"I think it's B)."``) as alone.
-2. **Abstentions** are invalid wherever they occur, even next to an answer: ``unknown``, ``not
-   sure``, ``unsure``, ``uncertain``, ``unclear``, ``no idea``, ``I can't tell`` / ``cannot
-   determine`` / ``don't know`` (and their variants), ``insufficient``, ``not enough
-   information``, ``none of the options``, ``n/a``. So is empty text.
-3. **Choice**: the text equal to an option; else the options named in it, by their full text
-   (longest first, non-overlapping) or by a word that is theirs alone (``"the red one"`` for
-   ``red box`` among ``yellow box``, ``orange box``; articles and other stop words never count).
-   Exactly one named option is the answer; two or more are invalid. With none named, a letter
-   label picks the option: ``option b``, ``answer: B``, ``(B)``, ``B)``, or a lone capital
-   ``B`` (never the pronoun ``I``); two different letters are invalid.
-4. **Yes/no** (options ``yes``, ``no``): exactly one of the yes words (``yes``, ``yeah``,
-   ``true``, ``correct``, ...) or the no words (``no``, ``false``, ...).
-5. **Count**: whole numbers in digits (not part of a decimal or a word: ``3.5`` and ``x3`` are
-   no count; a full stop or comma after the number is punctuation) and number words ``zero`` …
-   ``twenty``, ``none``, ``no``, ``a single``, ``a pair of``; exactly one distinct value, which
-   must be one of the numeric options when they are given, in 0 … 1000; a letter label as in a
-   choice when no number is written.
-6. **Sequence**: every option exactly once, named by its full text or by the words that are
-   its alone (``"red, green, blue"`` for ``red slab``, ``green slab``, ``blue slab``), in any
-   separator or sentence (``a, b, c``, ``a -> b -> c``, a JSON list, ``The order is: a, b,
-   c.``). The order is bottom to top (first to last) unless the text says ``top to bottom``,
-   ``top down`` or ``from the top``.
-7. **Multi-part** choice (options ``{"A": [...], "C": [...]}``): a JSON object or
-   ``A: left; C: right``; each part parsed as a choice, and every part must be answered.
-
-Normalized answers are:
-
-- ``choice`` / ``yesno``: the matching option, exactly as the task spells it;
-- ``count``: the number as decimal text (``"3"``);
-- ``sequence``: a tuple of options in bottom-to-top (first-to-last) order;
-- multi-part choice: a dict part -> option.
+:func:`parse_answer` returns the normalized answer (an option as the task spells it, a count as
+decimal text, a sequence as a bottom-to-top tuple, a multi-part answer as a dict), or ``None``
+when the text is invalid: an abstention, no option or several, a count out of range. It never
+raises on arbitrary text and never calls a model. The rules, in the order they apply, are in
+docs/tasks.md ("Answers").
 """
 
 from __future__ import annotations

@@ -1,31 +1,12 @@
 """Offscreen rendering of the agent camera: RGB, depth and registry-labelled segmentation.
 
-rgb and depth come from one render pass (``mjr_readPixels`` reads both buffers); segmentation,
-which draws every geom in a flat id colour, is a second pass made only when it is asked for.
-
-Why a frame with depth is rendered without multisampling: MuJoCo draws a normal frame into a
-multisampled buffer (``vis.quality.offsamples``, 4 by default) and resolves it before reading.
-Colour is resolved by averaging the samples, depth by taking one sample, which lies off the pixel
-centre: on a slanted surface that depth is up to ~1 cm off at 1.6 m, and at a silhouette it can
-belong to the other surface. ``mujoco.Renderer``'s depth mode sidesteps this by rendering in
-segmentation mode, which disables multisampling, so its depth is the pixel-centre depth. A frame
-whose depth is read is therefore rendered in a context without multisampling: its depth is bit
-for bit the depth mode's (same buffer values, same conversion), and its rgb, depth and
-segmentation all describe the surface at each pixel's centre. An rgb-only frame (what a VLM
-sees) keeps multisampling, as before.
-
-One more difference: a normal pass draws the skybox, which writes a depth of some 75 m where
-no geometry is; the depth mode (no skybox in segmentation mode) reads the far plane there. Pixels
-that the segmentation pass shows as empty get the far plane's depth, so no depth is invented for
-the sky; with depth asked for but not segmentation, that pass is made anyway and not shipped.
-
-A MuJoCo renderer is bound to the thread that created it, so a :class:`SceneRenderer` must be
-used and closed on one thread (a simulator actor is a single-threaded process). The GL context
-itself is made once per thread and shared by every scene rendered there: on Mesa's CPU renderer
-a new context costs some 0.2 s, most of what opening a scene costs, while a MuJoCo render context
-(the model's buffers and textures) in an existing one costs 0.01-0.05 s. Each render context
-binds its own offscreen framebuffer before it draws, so scenes sharing the GL context render
-bit for bit as they would alone.
+rgb and depth come from one render pass; segmentation, which draws every geom in a flat id
+colour, is a second pass made when it is asked for (or for depth, whose sky pixels it finds). A
+frame whose depth is read is rendered without multisampling, so that its depth is bit for bit
+``mujoco.Renderer``'s depth mode and its channels agree at each pixel's centre; an rgb-only frame
+(what a VLM sees) keeps it. A renderer is used and closed on the thread that made it, and one GL
+context per thread is shared by every scene rendered there. The reasons, and what each costs,
+are in docs/world.md ("Rendering").
 """
 
 from __future__ import annotations
@@ -77,8 +58,8 @@ class _Context:
         self.gl = _gl()
         # read when the context is made; the model is left as it was. The offscreen buffers are
         # the frame's size, not the model's 1280x960 bound, and no shadow map is made for a
-        # renderer that draws no shadows (MuJoCo's default is 4096x4096): on Mesa's CPU renderer
-        # those allocations were most of the 0.1-0.17 s a scene took to open, for the same pixels
+        # renderer that draws no shadows (MuJoCo's default is 4096x4096): the same pixels, and a
+        # scene opens faster (docs/world.md, "Measured cost")
         quality, buffer = model.vis.quality, model.vis.global_
         saved = quality.offsamples, quality.shadowsize, buffer.offwidth, buffer.offheight
         if not multisample:

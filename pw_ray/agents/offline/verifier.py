@@ -1,30 +1,11 @@
 """The offline verifier: candidates ranked by information gain over the question's region.
 
-For each candidate, the route it extends (its own parent chain) gives an occupancy map of the
-question's region; the candidate's gain is the number of voxels its image changes in that map
-(newly observed, or turned between free and occupied; for a question only an interaction
-answers, only the voxels left occupied: more of the objects, not of the empty space around
-them) plus, when it was seen from the parent's own pose, the voxels where the world itself
-changed into something the map does not hold (a physical action took an object away or put it
-somewhere new).
-
-Candidates are ranked by their route's accumulated gain: the voxels of the region their route
-has observed, plus their own gain. This is how the receding-horizon next-best-view planner
-scores the branches of its tree (Bircher et al. 2016: a node's gain is its parent's plus its
-own view's; every candidate of one step is one action deep, so their path costs are equal and
-the distance discount drops out). Ranked by their own gain alone, a branch that had already
-seen the evidence would lose, step after step, to any branch still finding it, and with it
-the top route the answer is given over. So that routes compare, every candidate of one ranking
-is counted over the same region: where the evidence can be, from everything the routes on
-offer have shown. For a measurement (``kinds.MEASURED_NAMES``), a route that has not seen every
-object the question names cannot be answered at all, so the routes that have rank first. Ties
-keep the candidates' order.
-
-For a question only an interaction answers (what slides), the views of the region tell nothing
-about the answer (friction does not show in geometry) until an option has been tried: a
-candidate that puts an option on the slope that its route has not yet tried shows the one
-outcome that answers (with two options, either outcome does), so such candidates rank first,
-and by the same count among themselves. The Active policy tries the slope by the same rule.
+A candidate's gain is the number of voxels of the region its image changes in its route's
+occupancy map, and candidates rank by their route's accumulated gain (the receding-horizon
+next-best-view planner's score), every one counted over the same region; a measurement's routes
+that have seen every named object rank first, and for a question only an interaction answers,
+candidates that try an option their route has not. Ties keep the candidates' order. The rules
+and their reasons are in docs/agents.md ("Verifier").
 """
 
 from __future__ import annotations
