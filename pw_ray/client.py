@@ -57,8 +57,8 @@ def _needs(agents: Needs, search: SearchConfig, method: str) -> Needs:
     keeps (route images and thumbnails).
 
     Route images are the agents' own encoding where they have one; otherwise a JPEG, because the
-    actor cannot know which candidates will end on the route and so encodes every one (a JPEG is
-    ~1 ms at 320x240 where a PNG costs ~10 ms, more than the render). Intermediate frames only
+    actor cannot know which candidates will end on the route and so encodes every one (a JPEG
+    costs a small part of a PNG, which costs more than the render: docs/world.md). Intermediate frames only
     where a prompt reads them: ParallelWorld's verifier; Active and Passive never show them.
     """
     image = agents.image if agents.image != "none" or not search.route_images else "jpeg"

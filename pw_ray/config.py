@@ -74,13 +74,14 @@ class RenderConfig(_Section):
     height: int = Field(240, ge=16, le=MAX_RENDER_HEIGHT)
     """Image height in pixels (at most 960: the scenes' offscreen buffer)."""
     shadows: bool = False
-    """Render shadows. Off by default: on the CPU renderer they cost about 15x per frame."""
+    """Render shadows. Off by default: on the CPU renderer they make every frame several times
+    slower (docs/world.md, "Measured cost")."""
     reflections: bool = True
     """Render reflective materials (needed for mirror scenes)."""
     antialias: bool = True
-    """Multisample rgb-only frames (what a VLM sees; the scene's ``offsamples``). On Mesa's CPU
-    renderer a multisampled 320x240 pass costs ~11-13 ms against ~4 ms without; frames with
-    depth or segmentation are never multisampled (their channels must agree per pixel)."""
+    """Multisample rgb-only frames (what a VLM sees; the scene's ``offsamples``), at a cost on
+    Mesa's CPU renderer (docs/world.md, "Measured cost"); frames with depth or segmentation are
+    never multisampled (their channels must agree per pixel)."""
     channels: tuple[Channel, ...] = ("rgb", "depth", "segmentation")
     """Channels of each post-action observation of ``Simulator.step`` when not told otherwise
     (a run renders what its agents declare, ``Agents.needs``). rgb and depth are one render

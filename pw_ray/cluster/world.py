@@ -29,7 +29,7 @@ def _owned(t: Transition) -> Transition:
     Ray reads the arrays of a large result in place, in the shared-memory object store, so one
     kept child would pin its whole batch (8 children of an offline run: ~5 MB) for as long as
     the search keeps its images, and the driver's resident set would grow with the store's
-    pages. A copy (~0.1 ms for a 320x240 observation) lets the store free the batch at once;
+    pages. A copy (cheap beside the render that made it) lets the store free the batch at once;
     a VLM run's observations hold only bytes and are left as they are.
     """
     obs = t.observation

@@ -1,7 +1,7 @@
 """Busy time of one question, measured around the two interfaces the search uses.
 
 A question's wall time depends on what else shares the simulators and the model API (two
-identical runs differed 2-4x per question). What it *used* does not: :class:`TimedWorld` adds up
+identical runs can differ several-fold per question). What it *used* does not: :class:`TimedWorld` adds up
 the simulator seconds the simulators measured themselves (``Transition.seconds`` of every
 probe and expansion: the work, not the queue in front of it), and :func:`timed_agents` the seconds
 spent inside agent calls, less what the agents report as queued

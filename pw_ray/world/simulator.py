@@ -204,7 +204,7 @@ class Simulator:
 
         Cheap enough to find duplicate worlds before paying for their images; :meth:`step` on the
         same inputs gives the same child bytes. ``with_actions=False`` leaves ``actions`` empty
-        and skips their precondition checks (the camera body's path checks: ~2 ms a child), for
+        and skips their precondition checks (the camera body's path checks, docs/world.md), for
         callers that only compare worlds.
         """
         act, child, _, steps, at_rest = self._act(state, action, None)
