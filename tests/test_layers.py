@@ -11,7 +11,7 @@ is an import of ``pw_ray.client``. Two rules hold:
   import never runs, so it cannot close a cycle).
 
 The layers, bottom to top, as the package has them (``LAYERS``): the errors and the plain helpers
-beside them, the config, the world (MuJoCo; its plain types import without it), the tasks (records,
+beside them (lazy exports, the heap trim, keeping Ray actors alive), the config, the world (MuJoCo; its plain types import without it), the tasks (records,
 answers, the suite), the model API client (``vlm``: requests, retries, the shared rate limit, which
 the VLM agents call through), the agents, the search drivers (ParallelWorld and the baselines,
 against the world and agent interfaces), the cluster (the world on Ray actors), the client
@@ -34,7 +34,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pw_ray"
 #: Bottom to top: a layer's name and its modules (a name ending in ``.*`` is a package and
 #: everything in it). A module may import its own layer and those below.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("base", ("pw_ray", "pw_ray.errors", "pw_ray._lazy", "pw_ray._memory")),
+    ("base", ("pw_ray", "pw_ray.errors", "pw_ray._lazy", "pw_ray._memory", "pw_ray._actors")),
     ("config", ("pw_ray.config",)),
     ("world", ("pw_ray.world.*",)),
     ("tasks", ("pw_ray.tasks.*",)),
@@ -162,8 +162,7 @@ def upward(found: list[Import]) -> list[str]:
     out = []
     for imp in found:
         low, high = layer_of(imp.importer), layer_of(imp.imported)
-        assert low is not None and high is not None
-        if high > low:
+        if low is not None and high is not None and high > low:  # a module with no layer: the test above
             out.append(f"{imp} (layer {LAYERS[low][0]} imports layer {LAYERS[high][0]})")
     return out
 
