@@ -32,10 +32,12 @@ translated at the boundary (``raise ... from exc``) so callers need to catch onl
     └── Interrupted              Ctrl-C stopped a ``pw-ray bench``; says what was kept (exit code 130)
 
 :class:`Interrupted` is no error, so it stays under :class:`KeyboardInterrupt` (code that stops
-on Ctrl-C still stops). The tree is closed: no other module defines an exception class, and
-every public entry point raises only these for bad input (``tests/faults/test_bad_input.py``). An error raised inside a Ray actor reaches the
-caller as its own class with its own message (the simulator pool and the VLM client unwrap
-Ray's ``RayTaskError``); :func:`one_line` gives any error's message as one line for result rows.
+on Ctrl-C still stops). The tree is closed: no other module defines an exception class (but for
+a private one that its module raises and catches itself), and every public entry point raises
+only these for bad input (``tests/faults/test_bad_input.py``). An error raised inside a Ray
+actor reaches the caller as its own class with its own message (the simulator pool and the VLM
+client unwrap Ray's ``RayTaskError``); :func:`one_line` gives any error's message as one line
+for result rows.
 """
 
 from __future__ import annotations

@@ -432,11 +432,9 @@ def test_cli(files: Path, argv: Callable[[Path], list[str]], match: str) -> None
     assert code == 2 and err.startswith("pw-ray: error: ") and match in err, (code, err)
 
 
-# allowed to fail until issue 24 item 4: bench/log.py's Row validates the rows it reads
-@pytest.mark.xfail(strict=True, raises=TypeError, reason="issue 24 item 4: bench/log.py's Row")
-def test_cli_report_on_rows_of_the_wrong_shape(files: Path) -> None:
+def test_cli_report_on_rows_of_the_wrong_shape(files: Path) -> None:  # bench/log.py's Row validates them
     code, err = _run(["report", str(files / "wrong-rows-run")])
-    assert code == 2 and err.startswith("pw-ray: error: "), (code, err)
+    assert code == 2 and err.startswith("pw-ray: error: ") and "results.jsonl:1: not a result row" in err, (code, err)
 
 
 @pytest.mark.parametrize(

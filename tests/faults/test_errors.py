@@ -5,7 +5,9 @@ from __future__ import annotations
 import contextlib
 import copy
 import importlib
+import inspect
 import pkgutil
+import sys
 from collections.abc import Iterator
 
 import msgpack
@@ -41,6 +43,11 @@ def test_the_tree_is_closed_and_drawn() -> None:
     assert errors.Interrupted in defined and set(tree) <= set(defined)
     drawing = errors.__doc__ or ""
     for cls in defined:
+        if cls.__name__.startswith("_") and not issubclass(cls, PwRayError):
+            # a module's own control flow, which it catches where it raises it (vlm/check.py's _Unsent)
+            source = inspect.getsource(sys.modules[cls.__module__])
+            assert f"except {cls.__name__}" in source, f"{cls.__qualname__} is raised but never caught in its module"
+            continue
         assert cls.__module__ == "pw_ray.errors", f"{cls.__qualname__} is defined in {cls.__module__}"
         assert cls is PwRayError or f"── {cls.__name__} " in drawing, (
             f"{cls.__name__} is missing from the tree in errors.py's docstring"
