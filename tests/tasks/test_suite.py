@@ -27,8 +27,10 @@ from pw_ray import Simulator
 from pw_ray.config import RenderConfig, WorldConfig
 from pw_ray.errors import TaskError
 from pw_ray.tasks import TaskRecord, load_tasks, parse_answer, score
-from pw_ray.tasks.suite import COLOURS, GENERATORS, INSTANCES_PER_SUBCATEGORY, Witness, generate, witness
+from pw_ray.tasks.families import FAMILIES, Witness
+from pw_ray.tasks.suite import INSTANCES_PER_SUBCATEGORY, generate, witness
 from pw_ray.world.actions import Action, Kind
+from pw_ray.world.builtin import COLOURS
 from pw_ray.world.camera import CameraPose
 from pw_ray.world.scene import Scene, geoms_aabb
 
@@ -61,7 +63,7 @@ def test_sizes_and_mini_subset() -> None:
     tiers = [load_tasks(f"builtin:{tier}") for tier in ("standard", "hard")]
     assert [t.id for t in tiers[0]] + [t.id for t in tiers[1]] == [t.id for t in FULL]
     assert {t.metadata["tier"] for t in tiers[1]} == {"hard"} and len(tiers[1]) == len(
-        [g for g in GENERATORS if g.tier == "hard"]
+        [g for g in FAMILIES if g.tier == "hard"]
     ) * INSTANCES_PER_SUBCATEGORY
     with pytest.raises(TaskError, match="builtin:huge"):
         load_tasks("builtin:huge")
@@ -76,8 +78,9 @@ def test_generation_is_reproducible_byte_for_byte() -> None:
 
 _DUMP = """
 import json, sys
-from pw_ray.tasks.suite import GENERATORS, generate
-print(json.dumps([generate(g.slug, i).model_dump_json() for g in GENERATORS for i in (0, 7, 19)]))
+from pw_ray.tasks.families import FAMILIES
+from pw_ray.tasks.suite import generate
+print(json.dumps([generate(f.slug, i).model_dump_json() for f in FAMILIES for i in (0, 7, 19)]))
 """
 
 
@@ -94,7 +97,7 @@ def test_generation_is_the_same_in_two_processes() -> None:
         ).stdout
         for seed in ("1", "2")
     ]
-    assert runs[0] == runs[1] and len(json.loads(runs[0])) == 3 * len(GENERATORS)
+    assert runs[0] == runs[1] and len(json.loads(runs[0])) == 3 * len(FAMILIES)
 
 
 def _pythonpath() -> dict[str, str]:
@@ -425,7 +428,7 @@ dynamics: :func:`test_only_the_answer_block_slides_down_the_ramp` tries it in th
 
 
 def test_every_subcategory_has_a_truth_check() -> None:
-    assert set(TRUTH) | {"slope"} == {g.slug for g in GENERATORS}
+    assert set(TRUTH) | {"slope"} == {g.slug for g in FAMILIES}
 
 
 # -- the per-instance check -------------------------------------------------------------------

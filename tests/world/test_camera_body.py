@@ -15,7 +15,8 @@ import pytest
 from pw_ray import Simulator
 from pw_ray.config import CameraConfig, WorldConfig
 from pw_ray.errors import ActionNotExecutable, SceneError
-from pw_ray.tasks.suite import GENERATORS, generate
+from pw_ray.tasks.families import FAMILIES
+from pw_ray.tasks.suite import generate
 from pw_ray.world.actions import Kind
 from pw_ray.world.builtin import BUILTIN_SCENES, builtin_scene
 from pw_ray.world.camera import CameraPose, move_delta
@@ -25,8 +26,8 @@ MOVES = [k for k in Kind if k.value.startswith("move_")]
 STEPS = 60
 EPS = 1e-6
 
-#: every built-in scene: the scenes by id and one instance of every suite generator
-SCENES = [f"scene:{sid}" for sid in BUILTIN_SCENES] + [f"suite:{g.slug}" for g in GENERATORS]
+#: every built-in scene: the scenes by id and one instance of every task family
+SCENES = [f"scene:{sid}" for sid in BUILTIN_SCENES] + [f"suite:{f.slug}" for f in FAMILIES]
 
 
 def _simulator(which: str, config: WorldConfig) -> Simulator:
