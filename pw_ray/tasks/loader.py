@@ -8,6 +8,7 @@ from pathlib import Path
 
 from pw_ray.errors import TaskError
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.tasks.references import check_reference_images
 
 
 class TaskList(list[TaskRecord]):
@@ -54,6 +55,10 @@ def load_tasks(source: str | Path, *, skip_bad: bool = False) -> TaskList:
                 if isinstance(raw, TaskError):
                     raise raw
                 record = TaskRecord.from_record(raw, where, source=file)
+                try:
+                    check_reference_images(record)
+                except TaskError as exc:
+                    raise TaskError(f"{where}: {exc}") from exc
                 if record.id in seen:
                     raise TaskError(f"{where}: record {record.id}: duplicate id (first seen at {seen[record.id]})")
             except TaskError as exc:

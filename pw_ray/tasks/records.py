@@ -18,7 +18,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from pw_ray.config import WorldConfig
 from pw_ray.errors import TaskError
-from pw_ray.tasks.references import check_reference_images
 from pw_ray.world.actions import parse_allowed
 from pw_ray.world.registry import ObjectSpec
 
@@ -111,7 +110,8 @@ class TaskRecord(BaseModel):
 
     @classmethod
     def from_record(cls, raw: Any, where: str, source: str | Path = "") -> TaskRecord:
-        """Validate one raw record; errors name ``where`` (file and line), the id and the field."""
+        """Validate one raw record; errors name ``where`` (file and line), the id and the field. No
+        file is read: :func:`pw_ray.load_tasks` checks the reference images, the world the scene."""
         if not isinstance(raw, dict):
             raise TaskError(f"{where}: a task record must be a JSON object, got {type(raw).__name__}")
         data = dict(raw)
@@ -133,10 +133,6 @@ class TaskRecord(BaseModel):
             problems = "; ".join(_describe(err) for err in exc.errors())
             raise TaskError(f"{where}: record {rid}: {problems}") from exc
         record.mujoco  # validate the extension now, not when the world is built  # noqa: B018
-        try:
-            check_reference_images(record)
-        except TaskError as exc:
-            raise TaskError(f"{where}: {exc}") from exc
         return record
 
     # -- views --------------------------------------------------------------------------------

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 from pw_ray.errors import TaskError
 from pw_ray.world.observation import EncodedImage
 
-if TYPE_CHECKING:  # records.py checks its records with this module
+if TYPE_CHECKING:
     from pw_ray.tasks.records import TaskRecord
 
 #: File signatures of the accepted formats (PNG: RFC 2083 section 12.12; JPEG: the SOI marker

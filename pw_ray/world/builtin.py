@@ -10,11 +10,15 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from pw_ray.config import WorldConfig
 from pw_ray.errors import SceneError
 from pw_ray.world.camera import CameraPose
-from pw_ray.world.scene import ObjectSpec, Scene, load_scene
+from pw_ray.world.registry import ObjectSpec
+
+if TYPE_CHECKING:
+    from pw_ray.world.scene import Scene
 
 #: Shared look: a checker floor, a sky-ish background and soft light from above.
 ROOM_ASSETS = """
@@ -247,6 +251,8 @@ class BuiltinScene:
     description: str = field(default="", compare=False)
 
     def load_scene(self, config: WorldConfig) -> Scene:
+        from pw_ray.world.scene import load_scene  # the MJCF pieces above build text without MuJoCo
+
         return load_scene(
             self.mjcf,
             self.registry,
