@@ -100,17 +100,11 @@ class Family:
     forced_every_checkpoint: bool = False
     """Whether every checkpoint answer is a forced choice (none is yet: only the last one, at the
     step budget, as for every family)."""
-    hint: str = ""
-    """A task hint for the prompts, naming no hidden fact (none yet)."""
 
     @property
     def key(self) -> tuple[str, str]:
         """The registry key: (category, subcategory)."""
         return self.category, self.subcategory
-
-    @property
-    def extra_actions(self) -> tuple[str, ...]:
-        return tuple(a for a in self.actions if a != "camera")
 
     def seed(self, index: int) -> int:
         """Instance ``index``'s seed, derived from the slug and the index."""
