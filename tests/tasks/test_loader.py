@@ -160,3 +160,12 @@ def test_a_missing_or_unreadable_reference_image_names_record_entry_and_path(tmp
         load_tasks(f)
     tasks = load_tasks(f, skip_bad=True)
     assert len(tasks) == 0 and "notes.png" in tasks.errors[0]
+
+
+def test_validating_a_record_reads_no_file(tmp_path: Path) -> None:
+    """A record validates without its files (the loader checks them where it reads the task file)."""
+    from pw_ray.tasks import TaskRecord
+
+    record = {**GOOD, "metadata": {"mujoco": {"scene": "missing.xml", "reference_images": ["gone.png"]}}}
+    task = TaskRecord.from_record(record, where="t", source=tmp_path / "t.jsonl")
+    assert task.mujoco is not None and task.mujoco.reference_images == ("gone.png",)
