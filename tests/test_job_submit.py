@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -27,7 +28,15 @@ def _free_port() -> int:
 
 @pytest.mark.slow
 def test_ray_job_submit_runs_a_benchmark(tmp_path: Path) -> None:
-    env = {**os.environ, "RAY_AUTH_MODE": "token", "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}"}
+    # a token of this test's own, for the head and the submit alike: nothing is read from or
+    # written to the user's ~/.ray (Ray >= 2.61 refuses to start a head in token mode without one)
+    token = secrets.token_hex(32)
+    env = {
+        **os.environ,
+        "RAY_AUTH_MODE": "token",
+        "RAY_AUTH_TOKEN": token,
+        "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}",
+    }
     env.pop("RAY_ADDRESS", None)
     gcs, dashboard = _free_port(), _free_port()
     # every port of our own: another Ray on this machine (the test session's) holds the defaults
