@@ -83,6 +83,9 @@ class OneAtATime:
     async def expand(self, pairs: Sequence[Pair]) -> list[Transition]:
         return [(await self.inner.expand([p]))[0] for p in pairs]
 
+    async def close(self) -> None:
+        await self.inner.close()
+
 
 def run(variant: str, tasks: list[pw_ray.tasks.TaskRecord], pool: SimulatorPool, agents: Agents) -> list[SolveResult]:
     configs = {

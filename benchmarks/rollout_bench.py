@@ -211,6 +211,9 @@ class CountingWorld:
         self.calls += 1
         return await self.inner.expand(pairs)
 
+    async def close(self) -> None:
+        await self.inner.close()
+
 
 @dataclass
 class ReplayCost:
@@ -240,7 +243,7 @@ def replay_costs(questions: int) -> list[ReplayCost]:
                 result = asyncio.run(search.solve(task, world))  # type: ignore[arg-type]
                 cost.seconds += time.perf_counter() - start
             finally:
-                local.close()
+                asyncio.run(local.close())
             cost.steps += result.stats.steps
             cost.trips += world.calls - 1  # the reset belongs to no step
             cost.renders += result.stats.renders - 1

@@ -129,11 +129,7 @@ class _Tracked:
         return out
 
     async def close(self) -> None:
-        closing = getattr(self._world, "close", None)
-        if closing is not None:
-            result = closing()
-            if asyncio.iscoroutine(result):
-                await result
+        await self._world.close()
 
 
 def resolve_config(config: RunConfig | str | Path | None = None, **overrides: Any) -> RunConfig:
@@ -337,11 +333,7 @@ class ParallelWorld:
             clock.fill(result.stats, limiter_wait_s=limiter_wait_s, queued_s=queued.seconds)
             return result
         finally:
-            closing = getattr(world, "close", None)
-            if closing is not None:
-                result = closing()
-                if asyncio.iscoroutine(result):
-                    await result
+            await world.close()
 
     def solve(
         self,

@@ -42,5 +42,5 @@ class LocalWorld:
         self._renders += len(pairs)
         return self.service.expand(pairs, self.needs)
 
-    def close(self) -> None:
+    async def close(self) -> None:
         self.service.close()

@@ -41,3 +41,7 @@ class TaskWorld(Protocol):
     def renders(self) -> int:
         """Observations rendered so far for this question."""
         ...
+
+    async def close(self) -> None:
+        """Release what the world holds for this question (its owner calls it once, at the end)."""
+        ...

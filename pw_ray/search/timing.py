@@ -72,6 +72,9 @@ class TimedWorld:
         self.clock.sim_s += sum(e.seconds for e in out)
         return out
 
+    async def close(self) -> None:
+        await self.world.close()
+
 
 class _Verifier:
     def __init__(self, inner: Agents, clock: Clock) -> None:

@@ -48,7 +48,7 @@ def decisions(task: TaskRecord) -> dict[str, Any]:
             else:
                 result = asyncio.run(ParallelWorldSearch(SEARCH, agents).solve(task, world))
         finally:
-            world.close()
+            asyncio.run(world.close())
         out[method] = {
             "route": result.route,
             "answer": result.answer,

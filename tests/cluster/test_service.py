@@ -101,7 +101,7 @@ def test_replay_modes_decide_alike_on_a_real_world() -> None:
             cfg = SearchConfig(max_steps=2, replay=mode)  # type: ignore[arg-type]
             result = asyncio.run(ParallelWorldSearch(cfg, agents).solve(TASK, world))
         finally:
-            world.close()
+            asyncio.run(world.close())
         assert result.replay_faults == []
         decisions[mode] = result.decisions()
     assert decisions["always"] == decisions["verify"] == decisions["trust"]

@@ -60,8 +60,8 @@ class _FailsDeep:
             self._deep.setdefault(exp.state, self._deep.get(state, 0) + 1)
         return out
 
-    def close(self) -> object:
-        return self._world.close()  # type: ignore[attr-defined]
+    async def close(self) -> None:
+        await self._world.close()
 
 
 class _FaultyClient(ParallelWorld):

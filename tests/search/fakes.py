@@ -105,6 +105,9 @@ class FakeWorld:
             )
         return out
 
+    async def close(self) -> None:
+        """Nothing to release (a TaskWorld's owner calls it at the end)."""
+
 
 def names(view: View) -> tuple[str, ...]:
     """The names of a view's actions, which agents are handed as :class:`Action` objects."""
