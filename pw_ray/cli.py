@@ -118,7 +118,7 @@ def cmd_tasks_export(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """Run (or resume) a benchmark: suites x methods into a results folder, then the report."""
-    from pw_ray.vlm.presets import preflight_run
+    from pw_ray.agents.backends import check_backends
 
     config = _bench_options(_load_config(args.config), args)
     out = Path(args.out)
@@ -127,7 +127,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         print(dry_run(config, out))
         return 0
-    preflight_run(config)  # keys, URLs and presets, before Ray or the bench modules load
+    check_backends(config)  # keys, URLs and presets, before Ray or the bench modules load
     from pw_ray.bench import run_bench, write_report
 
     progress = False if args.quiet else None

@@ -9,7 +9,6 @@ results = pw.solve_many(tasks)                 # many questions at once on one p
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import os
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
@@ -18,10 +17,10 @@ from typing import Any
 
 from pw_ray._calls import check_options, check_task, check_tasks, run_sync
 from pw_ray._memory import release_freed_heap
-from pw_ray.agents import build_agents
+from pw_ray.agents.backends import AgentBackend, Workers, open_backend
 from pw_ray.agents.base import counting_queued
-from pw_ray.agents.vlm import Ledger, VLMBackend, vlm_agents
-from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, validate
+from pw_ray.agents.vlm import Ledger
+from pw_ray.config import ProviderConfig, RunConfig, ScheduleConfig, SearchConfig, validate
 from pw_ray.errors import ConfigError
 from pw_ray.search.baselines import active, passive
 from pw_ray.search.interfaces import Pair, TaskWorld, Transition
@@ -31,8 +30,6 @@ from pw_ray.search.timing import Clock, TimedWorld, timed_agents
 from pw_ray.tasks.answers import score
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.tasks.references import load_reference_images
-from pw_ray.vlm.messages import Prompt, Reply, check_references
-from pw_ray.vlm.presets import preflight, resolve_provider
 from pw_ray.world.observation import Needs
 
 METHODS = ("parallelworld", "active", "passive")
@@ -83,8 +80,8 @@ class SolveProgress:
     ``t`` once it expands or probes worlds ``t`` actions deep (ParallelWorld's step ``t``);
     ``None`` while not even the start view exists (e.g. the scene did not compile)."""
     ledger: Ledger | None = None
-    """The model calls this solve has made so far (VLM agents; ``None`` for offline agents), so
-    that a failed question still shows what it spent."""
+    """The model calls this solve has made so far (zero for offline agents; ``None`` before the
+    solve began), so that a failed question still shows what it spent."""
 
 
 class _Tracked:
@@ -159,38 +156,6 @@ def resolve_config(config: RunConfig | str | Path | None = None, **overrides: An
     return cfg
 
 
-class _Backend:
-    """One agents backend of a client: its agents and, for model APIs, their worker actors."""
-
-    def __init__(self, name: str, config: RunConfig, ensure_ray: Callable[[], None]) -> None:
-        self.name = name
-        self._ensure_ray = ensure_ray
-        self.workers: Any = None  # a VLMWorkerPool, started on first use
-        self.vlm: VLMBackend | None = None
-        if name == "offline":
-            self.agents = build_agents("offline")
-        else:
-            self.provider = resolve_provider(config, name)
-            preflight(self.provider, name)  # before Ray: a missing key fails here, in one line
-            self.agents, self.vlm = vlm_agents(self.provider, self._complete)
-
-    async def _complete(self, prompt: Prompt, model: str) -> Reply:
-        """Send a prompt through the VLM worker pool (started on first use)."""
-        if self.workers is None:
-            self._ensure_ray()
-            from pw_ray.vlm.worker import VLMWorkerPool
-
-            p = self.provider
-            self.workers = VLMWorkerPool(p, [p.verifier_model, p.answer_model], p.workers)
-        reply: Reply = await self.workers.complete(prompt, model)
-        return reply
-
-    def close(self) -> None:
-        if self.workers is not None:
-            self.workers.close()
-            self.workers = None
-
-
 class ParallelWorld:
     """Solve questions with ParallelWorld search or a baseline, on a Ray pool of simulators.
 
@@ -202,12 +167,12 @@ class ParallelWorld:
     def __init__(self, config: RunConfig | str | Path | None = None, **overrides: Any) -> None:
         self.config = resolve_config(config, **overrides)
         self._pool: Any = None
-        self._backends: dict[str, _Backend] = {}
-        self.agents = self._backend(self.config.agents).agents
+        self._backends: dict[str, AgentBackend] = {}
+        self.agents = self._backend(self.config.agents).agents  # a bad backend fails here
 
-    def _backend(self, name: str) -> _Backend:
+    def _backend(self, name: str) -> AgentBackend:
         if name not in self._backends:
-            self._backends[name] = _Backend(name, self.config, self._ensure_ray)
+            self._backends[name] = open_backend(name, self.config, self._start_workers)
         return self._backends[name]
 
     # -- lifecycle -------------------------------------------------------------------------
@@ -232,6 +197,12 @@ class ParallelWorld:
                 log_to_driver=False,
                 runtime_env={"env_vars": {"MUJOCO_GL": gl, "PYOPENGL_PLATFORM": gl}},
             )
+
+    def _start_workers(self, provider: ProviderConfig) -> Workers:
+        self._ensure_ray()
+        from pw_ray.vlm.worker import VLMWorkerPool
+
+        return VLMWorkerPool(provider, [provider.verifier_model, provider.answer_model], provider.workers)
 
     def close(self) -> None:
         if self._pool is not None:
@@ -305,18 +276,16 @@ class ParallelWorld:
             raise ConfigError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
         search = search or self.config.search
         refs = load_reference_images(task)
-        if backend.vlm is not None:
-            check_references(task, refs, backend.provider)  # before any simulator work
+        backend.check(task, refs)  # before any simulator work
         world = self._world(task, _needs(backend.agents.needs, search, method))
-        # one ledger per solve: concurrent solves of the same task id keep separate accounts
-        ledger = backend.vlm.account() if backend.vlm is not None else contextlib.nullcontext(None)
         if progress is not None:
             world = _Tracked(world, progress)
         clock = Clock()  # busy time: the simulators' own seconds and the agents' calls
         timed, roles = TimedWorld(world, clock), timed_agents(backend.agents, clock)
         try:
             images = search.route_images
-            with ledger as spent, counting_queued() as queued:
+            # one ledger per solve: concurrent solves of the same task id keep separate accounts
+            with backend.usage() as spent, counting_queued() as queued:
                 if progress is not None:
                     progress.ledger = spent
                 blind = task.without_answer()  # the search never holds the ground truth
@@ -327,10 +296,8 @@ class ParallelWorld:
                 else:
                     result = await ParallelWorldSearch(search, roles).solve(blind, timed, refs)
             result.correct = score(task, result.parsed) if task.answer is not None else None
-            if spent is not None:
-                _account(result, spent)
-            limiter_wait_s = spent.limiter_wait_s if spent is not None else 0.0
-            clock.fill(result.stats, limiter_wait_s=limiter_wait_s, queued_s=queued.seconds)
+            _account(result, spent)
+            clock.fill(result.stats, limiter_wait_s=spent.limiter_wait_s, queued_s=queued.seconds)
             return result
         finally:
             await world.close()
@@ -391,5 +358,5 @@ class ParallelWorld:
         from the main thread, and the sync calls may run their coroutine on a helper thread."""
         if self.config.pool.backend != "local":
             self._ensure_pool()
-        elif (agents if isinstance(agents, str) else self.config.agents) != "offline":
+        elif self._backend(agents if isinstance(agents, str) and agents else self.config.agents).uses_ray:
             self._ensure_ray()

@@ -25,6 +25,10 @@ ANTHROPIC_API_VERSION = "2026-10-21"
 #: least this size (``world/scene.py``), and MuJoCo cannot render beyond its buffer.
 MAX_RENDER_WIDTH, MAX_RENDER_HEIGHT = 1280, 960
 
+OFFLINE = "offline"
+"""The agents backend that calls no model (the offline perception agents); every other backend
+name is a model provider: ``vlm`` or a preset (:mod:`pw_ray.agents.backends`)."""
+
 
 #: An observation channel (``world.observation`` renders and ships them). Defined here, at the
 #: bottom, so that loading a config imports no numpy or Pillow.
@@ -420,7 +424,7 @@ class RunConfig(_Section):
 
     method: Literal["parallelworld", "active", "passive"] = "parallelworld"
     """Which method ``ParallelWorld.solve`` runs."""
-    agents: str = "offline"
+    agents: str = OFFLINE
     """Agent backend: ``offline`` (no network), ``vlm`` (the ``provider`` section), or a provider
     preset: a name shipped in ``pw_ray/presets/`` (``openai``, ``anthropic``, ``gemini``, ``vllm``)
     or a path to such a YAML file."""
@@ -460,6 +464,11 @@ class RunConfig(_Section):
             rest = {k: v for k, v in section.items() if k != old_key}
             data = {**data, old_section: rest, new_section: {**target, new_key: section[old_key]}}
         return data
+
+    def agent_backends(self) -> list[str]:
+        """Every agents backend this config names, once each: its ``agents`` first, then those
+        its benchmark variants name."""
+        return list(dict.fromkeys([self.agents, *(v.agents for v in self.bench.variants if v.agents)]))
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> RunConfig:

@@ -11,24 +11,21 @@ from pw_ray.agents.base import (
     Verifier,
     View,
 )
-from pw_ray.agents.offline import OfflineActivePolicy, OfflineAnswerer, OfflineVerifier
+from pw_ray.agents.offline import OFFLINE, OfflineActivePolicy, OfflineAnswerer, OfflineVerifier, offline_agents
 from pw_ray.agents.perception import Percept, merge, perceive
 from pw_ray.errors import ConfigError
-from pw_ray.world.observation import Needs
-
-BACKENDS = ("offline",)
 
 
 def build_agents(backend: str) -> Agents:
-    """The agents of a backend by name (``offline``: the perception agents, no network)."""
-    if backend == "offline":
-        # they read rgb, depth and segmentation of each post-action view, never the frames
-        return Agents(OfflineVerifier(), OfflineAnswerer(), OfflineActivePolicy(), needs=Needs(frames=False))
-    raise ConfigError(f"unknown agents backend {backend!r} (available: {', '.join(BACKENDS)})")
+    """The agents of a backend that calls no model (``offline``), by name. Model backends need a
+    run config and workers: :func:`pw_ray.agents.backends.open_backend`."""
+    if backend == OFFLINE:
+        return offline_agents()
+    raise ConfigError(f"build_agents() builds only {OFFLINE!r} agents, got {backend!r} (model backends: open_backend)")
 
 
 __all__ = [
-    "BACKENDS",
+    "OFFLINE",
     "ActivePolicy",
     "ActiveReply",
     "Agents",
@@ -44,5 +41,6 @@ __all__ = [
     "View",
     "build_agents",
     "merge",
+    "offline_agents",
     "perceive",
 ]

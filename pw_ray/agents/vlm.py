@@ -360,8 +360,9 @@ class VLMActivePolicy:
         return ActiveReply(action, reasoning + (f" [{invalid}]" if invalid else ""), answer, confidence)
 
 
-def vlm_agents(config: ProviderConfig, complete: Complete) -> tuple[Agents, VLMBackend]:
-    backend = VLMBackend(config, complete)
+def vlm_agents(backend: VLMBackend) -> Agents:
+    """The three roles over ``backend``'s model calls (its ledgers account for them)."""
+    config = backend.config
     # a model sees only the rgb: the actors encode it once and ship nothing else
     needs = Needs(channels=(), image=config.image_format, quality=config.jpeg_quality, frames=True)
-    return Agents(VLMVerifier(backend), VLMAnswerer(backend), VLMActivePolicy(backend), needs=needs), backend
+    return Agents(VLMVerifier(backend), VLMAnswerer(backend), VLMActivePolicy(backend), needs=needs)

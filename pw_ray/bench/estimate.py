@@ -29,6 +29,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from pw_ray.agents.backends import provider_for
 from pw_ray.agents.vlm import (
     ACTIVE_SCHEMA,
     ACTIVE_SYSTEM,
@@ -130,15 +131,13 @@ def estimate(
     ``actions_of`` maps task ids to their executable actions at the start (``A``).
     """
     out = {v.name: Estimate(v.name, v.method, v.agents or config.agents, 0) for v in config.bench.variants}
-    providers: dict[str, ProviderConfig] = {}
+    providers: dict[str, ProviderConfig | None] = {}
     for variant, task in todo:
         est = out[variant.name]
         est.questions += 1
-        provider = providers.get(est.agents)
-        if provider is None and est.agents != "offline":
-            from pw_ray.bench.identity import provider_of
-
-            provider = providers[est.agents] = provider_of(est.agents, config)
+        if est.agents not in providers:
+            providers[est.agents] = provider_for(est.agents, config)
+        provider = providers[est.agents]
         max_images = provider.max_images_per_request if provider is not None else 16
         verifier, answer = question_calls(
             variant.method,

@@ -35,8 +35,9 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from pw_ray.agents.backends import provider_for
 from pw_ray.bench.log import RUN_META, Row
-from pw_ray.config import ProviderConfig, RunConfig, SearchConfig, VariantConfig
+from pw_ray.config import RunConfig, SearchConfig, VariantConfig
 from pw_ray.tasks.records import BUILTIN_SCENE_PREFIX, TaskRecord
 
 #: Settings that never change a row's result (dotted prefixes, within the sections below).
@@ -72,13 +73,6 @@ def flatten(prefix: str, value: Any) -> dict[str, Any]:
     return {prefix: value}
 
 
-def provider_of(name: str, config: RunConfig) -> ProviderConfig:
-    """The provider settings that run for an agents backend other than ``offline``."""
-    from pw_ray.vlm.presets import resolve_provider
-
-    return resolve_provider(config, name)
-
-
 def variant_settings(config: RunConfig, variant: VariantConfig, search: SearchConfig) -> dict[str, Any]:
     """Every setting that changes the variant's results, as ``{dotted key: value}``.
 
@@ -98,8 +92,9 @@ def variant_settings(config: RunConfig, variant: VariantConfig, search: SearchCo
     elif variant.method == "passive":
         # Passive forces a final choice when its one answer is below the Active threshold
         out["active.threshold"] = config.active.threshold
-    if agents != "offline":
-        out.update(flatten("provider", provider_of(agents, config).model_dump(mode="json")))
+    provider = provider_for(agents, config)
+    if provider is not None:
+        out.update(flatten("provider", provider.model_dump(mode="json")))
     return {k: v for k, v in sorted(out.items()) if not _under(k, NON_RESULT_KEYS)}
 
 

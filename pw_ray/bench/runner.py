@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pw_ray.agents.backends import check_backends
 from pw_ray.agents.vlm import Ledger
 from pw_ray.bench import identity
 from pw_ray.bench.log import RESULTS, Row, RowError, RunFolder, RunMeta, Session, TraceTask, now
@@ -29,7 +30,6 @@ from pw_ray.errors import BenchError, ConfigError, Interrupted, one_line
 from pw_ray.search.result import SolveResult
 from pw_ray.tasks.loader import load_tasks
 from pw_ray.tasks.records import TaskRecord
-from pw_ray.vlm.presets import load_preset
 
 #: What a bench trace keeps where the config leaves ``search.route_images`` and
 #: ``search.thumbnails`` unset: the route's images, and a thumbnail of this size of every candidate.
@@ -208,9 +208,9 @@ def _run_locked(
     client: ParallelWorld | None,
 ) -> BenchOutcome:
     bench = config.bench
-    # checked before run.json records this run, so that a misspelt preset stops it at once
-    for name in sorted({v.agents or config.agents for v in bench.variants} - {"offline", "vlm"}):
-        load_preset(name)  # a misspelt preset is the run's error, not a failure of every question
+    # before run.json records this run: a misspelt preset is the run's error, not a failure of
+    # every question
+    check_backends(config, keys=False)
     tasks, errors = load_suites(bench.suites, skip_bad=bench.skip_bad, limit=bench.limit)
     out = folder.root
     plan, variants = plan_bench(config, folder, tasks, repair=True)

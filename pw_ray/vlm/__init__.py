@@ -6,7 +6,7 @@ Ray is imported only when a shared limiter or a worker pool is started, not by t
 
 from pw_ray.vlm.client import Limiter, VLMClient
 from pw_ray.vlm.messages import Image, Prompt, Reply, Usage
-from pw_ray.vlm.presets import load_preset, preflight, preflight_run, preset_names, resolve_provider
+from pw_ray.vlm.presets import load_preset, preflight, preset_names, resolve_provider
 from pw_ray.vlm.ratelimit import AsyncLimiter, ClusterLimiter, Limits, RateLimiter
 from pw_ray.vlm.worker import VLMWorker, VLMWorkerPool, start_workers
 
@@ -25,7 +25,6 @@ __all__ = [
     "VLMWorkerPool",
     "load_preset",
     "preflight",
-    "preflight_run",
     "preset_names",
     "resolve_provider",
     "start_workers",

@@ -23,7 +23,7 @@ from typing import Any, Literal
 import httpx
 import numpy as np
 
-from pw_ray.config import ProviderConfig, RunConfig, validate
+from pw_ray.config import OFFLINE, ProviderConfig, RunConfig, validate
 from pw_ray.errors import ConfigError, PwRayError, VLMRetryError, one_line
 from pw_ray.vlm import retry
 from pw_ray.vlm.client import VLMClient
@@ -79,8 +79,7 @@ def targets(preset: str | None, config: RunConfig | None) -> list[str]:
         return [preset]
     if config is None:
         return preset_names()
-    names = dict.fromkeys([config.agents, *(v.agents for v in config.bench.variants if v.agents)])
-    found = [name for name in names if name != "offline"]
+    found = [name for name in config.agent_backends() if name != OFFLINE]
     if not found:
         raise ConfigError("the run config uses only offline agents, which send no requests: name a PRESET to check")
     return found

@@ -16,12 +16,12 @@ from typing import Any
 import httpx
 import yaml
 
-from pw_ray.config import ProviderConfig, RunConfig, Section, validate
+from pw_ray.config import OFFLINE, ProviderConfig, RunConfig, Section, validate
 from pw_ray.errors import ConfigError
 from pw_ray.vlm.dialects import check_options
 
 #: Backends that are not presets.
-NOT_PRESETS = ("offline", "vlm")
+NOT_PRESETS = (OFFLINE, "vlm")
 
 
 def preset_names() -> list[str]:
@@ -101,11 +101,3 @@ def preflight(provider: ProviderConfig, agents: str = "vlm") -> None:
             check_options(provider, model)
         except ConfigError as exc:
             raise ConfigError(f"agents {agents!r}: {exc}") from None
-
-
-def preflight_run(config: RunConfig) -> None:
-    """:func:`preflight` for every model backend a run config names (its agents and its variants')."""
-    names = dict.fromkeys([config.agents, *(v.agents for v in config.bench.variants if v.agents)])
-    for name in names:
-        if name != "offline":
-            preflight(resolve_provider(config, name), name)

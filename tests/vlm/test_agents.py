@@ -60,7 +60,8 @@ def test_rankings_are_made_total(raw: list[Any]) -> None:
 
 
 def test_confidence_is_clamped_and_flagged() -> None:
-    agents, backend = vlm_agents(cfg(), Scripted('{"answer": "pencil", "confidence": 1.7, "reasoning": "sure"}'))
+    backend = VLMBackend(cfg(), Scripted('{"answer": "pencil", "confidence": 1.7, "reasoning": "sure"}'))
+    agents = vlm_agents(backend)
     reply = asyncio.run(agents.answerer.answer(QUESTION, [View((), OBS)]))
     assert reply.confidence == 1.0 and "clamped" in reply.reasoning
     assert backend.take("q1").calls == 1
@@ -68,11 +69,13 @@ def test_confidence_is_clamped_and_flagged() -> None:
 
 def test_a_malformed_reply_is_repaired_once_then_counts_as_an_abstention() -> None:
     repaired = Scripted("sorry, I cannot", '```json\n{"answer": "straw", "confidence": 0.6, "reasoning": "r"}\n```')
-    agents, backend = vlm_agents(cfg(), repaired)
+    backend = VLMBackend(cfg(), repaired)
+    agents = vlm_agents(backend)
     assert asyncio.run(agents.answerer.answer(QUESTION, [View((), OBS)])).answer == "straw"
     assert "could not be read" in repaired.prompts[1].parts[-1]  # the repair instruction
     hopeless = Scripted("no json here")
-    agents, backend = vlm_agents(cfg(), hopeless)
+    backend = VLMBackend(cfg(), hopeless)
+    agents = vlm_agents(backend)
     reply = asyncio.run(agents.answerer.answer(QUESTION, [View((), OBS)]))
     assert (reply.answer, reply.confidence) == ("", 0.0) and len(hopeless.prompts) == 2
     assert backend.take("q1").invalid_replies == 1
@@ -171,7 +174,7 @@ def test_concurrent_solves_of_one_task_keep_separate_ledgers() -> None:
         return Reply(text, Usage(tokens, 1), model, images=prompt.images, cost=tokens / 1000)
 
     with ParallelWorld(agents="vlm", provider=cfg(name="ledgers"), pool={"backend": "local"}) as pw:
-        pw._backend("vlm").vlm.complete = complete  # type: ignore[union-attr]  # the worker seam
+        pw._backend("vlm").vlm.complete = complete  # type: ignore[attr-defined]  # the worker seam
 
         async def both() -> list[Any]:
             return list(await asyncio.gather(*(pw.solve_async(task, "passive") for _ in range(2))))
@@ -191,7 +194,7 @@ def _step(action: Any) -> str:
 
 def test_the_active_policy_is_offered_action_names_and_its_reply_is_parsed() -> None:
     scripted = Scripted(_step("  pick_up   pencil "), _step("stop"))
-    agents, _ = vlm_agents(cfg(), scripted)
+    agents = vlm_agents(VLMBackend(cfg(), scripted))
     history = [View((), OBS), View((Action(Kind.TURN_LEFT),), OBS)]
     picked = asyncio.run(agents.policy.act(QUESTION, history, OFFERED))
     assert picked.action == Action(Kind.PICK_UP, obj="pencil") and not picked.stop
@@ -212,7 +215,8 @@ def test_the_active_policy_is_offered_action_names_and_its_reply_is_parsed() -> 
     ],
 )
 def test_an_active_reply_naming_an_action_not_offered_is_invalid(named: Any, why: str) -> None:
-    agents, backend = vlm_agents(cfg(), Scripted(_step(named)))
+    backend = VLMBackend(cfg(), Scripted(_step(named)))
+    agents = vlm_agents(backend)
     reply = asyncio.run(agents.policy.act(QUESTION, [View((), OBS)], OFFERED))
     assert reply.action is None and not reply.stop and f"[invalid reply: {why}]" in reply.reasoning
     assert (reply.answer, reply.confidence) == ("pencil", 0.4)
@@ -221,7 +225,7 @@ def test_an_active_reply_naming_an_action_not_offered_is_invalid(named: Any, why
 
 def test_active_over_a_vlm_ends_on_an_invalid_action_with_a_forced_choice() -> None:
     final = json.dumps({"answer": "straw", "confidence": 0.3, "reasoning": "forced"})
-    agents, _ = vlm_agents(cfg(), Scripted(_step(A), _step("fly"), final))
+    agents = vlm_agents(VLMBackend(cfg(), Scripted(_step(A), _step("fly"), final)))
     result = asyncio.run(active(TASK, FakeWorld(), agents, ActiveConfig()))
     assert result.route == [A] and result.stats.stop_reason == "invalid action"
     assert "'fly' is not an action name" in result.checkpoints[1].reasoning

@@ -19,7 +19,7 @@ from anthropic.types.model_param import ModelParam
 from openai.types.shared.chat_model import ChatModel
 
 from pw_ray.agents.base import Candidate, Question, View
-from pw_ray.agents.vlm import vlm_agents
+from pw_ray.agents.vlm import VLMBackend, vlm_agents
 from pw_ray.config import ActiveConfig, ProviderConfig
 from pw_ray.search.baselines import active
 from pw_ray.vlm.client import VLMClient
@@ -56,7 +56,7 @@ def _responder(body: Any) -> str:
 async def _every_kind_of_request(provider: ProviderConfig) -> None:
     client = VLMClient(provider)
     try:
-        agents, _ = vlm_agents(provider, client.complete)
+        agents = vlm_agents(VLMBackend(provider, client.complete))
         question = Question("q1", "Which?", ["pencil", "straw"], "choice", "c", "s", reference_images=(REF,))
         moved = View((Action(Kind.PUSH, obj="pencil", direction="forward"),), OBS, frames=(OBS, OBS, OBS))
         history = [View((), OBS)]

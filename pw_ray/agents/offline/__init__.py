@@ -11,14 +11,25 @@ action names) and measure it with :mod:`pw_ray.agents.perception`:
   :mod:`.policy` predicts.
 """
 
+from pw_ray.agents.base import Agents
 from pw_ray.agents.offline.answerer import OfflineAnswerer
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration, confidence
 from pw_ray.agents.offline.kinds import QuestionKind, classify
 from pw_ray.agents.offline.policy import OfflineActivePolicy
 from pw_ray.agents.offline.verifier import OfflineVerifier
+from pw_ray.config import OFFLINE
+from pw_ray.world.observation import Needs
+
+
+def offline_agents() -> Agents:
+    """The three offline roles; they read rgb, depth and segmentation of each post-action view,
+    never the intermediate frames."""
+    return Agents(OfflineVerifier(), OfflineAnswerer(), OfflineActivePolicy(), needs=Needs(frames=False))
+
 
 __all__ = [
     "CALIBRATION",
+    "OFFLINE",
     "Calibration",
     "OfflineActivePolicy",
     "OfflineAnswerer",
@@ -26,4 +37,5 @@ __all__ = [
     "QuestionKind",
     "classify",
     "confidence",
+    "offline_agents",
 ]
