@@ -37,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' loopb
 
 import pw_ray
 from pw_ray.config import Price, ProviderConfig
+from pw_ray.methods import METHODS  # every method, in the report's order
 from pw_ray.vlm.messages import Prompt
 from pw_ray.vlm.presets import load_preset, preset_names
 from pw_ray.vlm.worker import start_workers
@@ -44,7 +45,6 @@ from tests.vlm.server import LoopbackServer, estimate_usage, schema_reply
 
 #: a planted key, set before Ray starts so that the worker actors inherit it (as on a cluster)
 BENCH_KEY = "sk-bench-loopback-key"
-METHODS = ("passive", "active", "parallelworld")
 QUESTIONS = ("occlusion-000", "counting-000", "contact-000", "distance-000", "slope-000", "size-000")
 
 

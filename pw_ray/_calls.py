@@ -7,9 +7,9 @@ import asyncio
 import contextlib
 import threading
 from collections.abc import Coroutine, Iterable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, get_args
 
-from pw_ray.config import SearchConfig
+from pw_ray.config import MethodName, SearchConfig
 from pw_ray.errors import ConfigError, TaskError
 from pw_ray.tasks.records import TaskRecord
 
@@ -101,7 +101,8 @@ def check_tasks(tasks: object, where: str) -> list[TaskRecord]:
 
 def check_options(method: object, search: object, agents: object, where: str) -> None:
     if method is not None and not isinstance(method, str):
-        raise ConfigError(f"{where}: method must be a string (parallelworld, active, passive), got {method!r}")
+        names = ", ".join(get_args(MethodName))
+        raise ConfigError(f"{where}: method must be a string ({names}), got {method!r}")
     if search is not None and not isinstance(search, SearchConfig):
         raise ConfigError(f"{where}: search must be a pw_ray.config.SearchConfig, got {type(search).__name__}")
     if agents is not None and not isinstance(agents, str):

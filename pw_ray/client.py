@@ -11,7 +11,7 @@ from __future__ import annotations
 import asyncio
 import os
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,17 +22,14 @@ from pw_ray.agents.base import counting_queued
 from pw_ray.agents.vlm import Ledger
 from pw_ray.config import ProviderConfig, RunConfig, ScheduleConfig, SearchConfig, validate
 from pw_ray.errors import ConfigError
-from pw_ray.search.baselines import active, passive
+from pw_ray.methods import method_named
 from pw_ray.search.interfaces import Pair, TaskWorld, Transition
-from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.search.result import SolveResult
 from pw_ray.search.timing import Clock, TimedWorld, timed_agents
 from pw_ray.tasks.answers import score
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.tasks.references import load_reference_images
 from pw_ray.world.observation import Needs
-
-METHODS = ("parallelworld", "active", "passive")
 
 
 def _schedule(value: Any) -> ScheduleConfig:
@@ -47,20 +44,6 @@ def _schedule(value: Any) -> ScheduleConfig:
     if isinstance(value, dict):
         return validate(ScheduleConfig, value, where)
     raise ConfigError(f"schedule must be 'alternating', 'fixed', an int K or a mapping, got {value!r}")
-
-
-def _needs(agents: Needs, search: SearchConfig, method: str) -> Needs:
-    """What the world renders and ships for one solve: what its agents use, plus what the trace
-    keeps (route images and thumbnails).
-
-    Route images are the agents' own encoding where they have one; otherwise a JPEG, because the
-    actor cannot know which candidates will end on the route and so encodes every one (a JPEG
-    costs a small part of a PNG, which costs more than the render: docs/world.md). Intermediate frames only
-    where a prompt reads them: ParallelWorld's verifier; Active and Passive never show them.
-    """
-    image = agents.image if agents.image != "none" or not search.route_images else "jpeg"
-    frames = agents.frames and method == "parallelworld"
-    return replace(agents, image=image, thumbnail=search.thumbnails, frames=frames)
 
 
 def _account(result: SolveResult, ledger: Ledger) -> None:
@@ -271,30 +254,22 @@ class ParallelWorld:
         task = check_task(task, "solve()")
         check_options(method, search, agents, "solve()")
         backend = self._backend(agents or self.config.agents)
-        method = method or self.config.method
-        if method not in METHODS:
-            raise ConfigError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
-        search = search or self.config.search
+        chosen = method_named(method or self.config.method)
+        config = self.config if search is None else self.config.model_copy(update={"search": search})
         refs = load_reference_images(task)
         backend.check(task, refs)  # before any simulator work
-        world = self._world(task, _needs(backend.agents.needs, search, method))
+        world = self._world(task, chosen.needs(backend.needs, config.search))
         if progress is not None:
             world = _Tracked(world, progress)
         clock = Clock()  # busy time: the simulators' own seconds and the agents' calls
         timed, roles = TimedWorld(world, clock), timed_agents(backend.agents, clock)
         try:
-            images = search.route_images
             # one ledger per solve: concurrent solves of the same task id keep separate accounts
             with backend.usage() as spent, counting_queued() as queued:
                 if progress is not None:
                     progress.ledger = spent
                 blind = task.without_answer()  # the search never holds the ground truth
-                if method == "passive":
-                    result = await passive(blind, timed, roles, self.config.active, images=images, references=refs)
-                elif method == "active":
-                    result = await active(blind, timed, roles, self.config.active, images=images, references=refs)
-                else:
-                    result = await ParallelWorldSearch(search, roles).solve(blind, timed, refs)
+                result = await chosen.solve(blind, timed, roles, refs, config)
             result.correct = score(task, result.parsed) if task.answer is not None else None
             _account(result, spent)
             clock.fill(result.stats, limiter_wait_s=spent.limiter_wait_s, queued_s=queued.seconds)

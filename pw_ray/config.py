@@ -25,6 +25,10 @@ ANTHROPIC_API_VERSION = "2026-10-21"
 #: least this size (``world/scene.py``), and MuJoCo cannot render beyond its buffer.
 MAX_RENDER_WIDTH, MAX_RENDER_HEIGHT = 1280, 960
 
+MethodName = Literal["parallelworld", "active", "passive"]
+"""The names of the methods :mod:`pw_ray.methods` registers. Config sits below the methods, so
+it holds their names, not their modules; the registry refuses to load when the two disagree."""
+
 OFFLINE = "offline"
 """The agents backend that calls no model (the offline perception agents); every other backend
 name is a model provider: ``vlm`` or a preset (:mod:`pw_ray.agents.backends`)."""
@@ -361,7 +365,7 @@ class VariantConfig(_Section):
 
     name: str
     """Label in results and tables, e.g. ``ParallelWorld`` or ``K=3``."""
-    method: Literal["parallelworld", "active", "passive"] = "parallelworld"
+    method: MethodName = "parallelworld"
     """The method."""
     fixed_k: int | None = Field(None, ge=1, le=16)
     """For ParallelWorld: a fixed width K instead of the configured schedule."""
@@ -422,7 +426,7 @@ class BenchConfig(_Section):
 class RunConfig(_Section):
     """Root of a pw_ray configuration. Load from YAML with :meth:`from_yaml`."""
 
-    method: Literal["parallelworld", "active", "passive"] = "parallelworld"
+    method: MethodName = "parallelworld"
     """Which method ``ParallelWorld.solve`` runs."""
     agents: str = OFFLINE
     """Agent backend: ``offline`` (no network), ``vlm`` (the ``provider`` section), or a provider

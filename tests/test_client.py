@@ -237,9 +237,12 @@ def test_interrupting_solve_in_a_notebook_stops_the_search() -> None:
 def test_what_a_solve_renders_follows_its_agents_and_method() -> None:
     """Raw-array agents get JPEG route images (not a PNG of every candidate); frames only where
     ParallelWorld's verifier reads them."""
-    from pw_ray.client import _needs
     from pw_ray.config import SearchConfig
+    from pw_ray.methods import METHODS
     from pw_ray.world.observation import Needs
+
+    def _needs(agents: Needs, search: SearchConfig, method: str) -> Needs:
+        return METHODS[method].needs(agents, search)
 
     offline = Needs(frames=False)
     traced = SearchConfig(route_images=True, thumbnails=64)

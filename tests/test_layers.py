@@ -14,7 +14,8 @@ The layers, bottom to top, as the package has them (``LAYERS``): the errors and 
 beside them (lazy exports, the heap trim, keeping Ray actors alive), the config, the world (MuJoCo; its plain types import without it), the tasks (records,
 answers, the suite), the model API client (``vlm``: requests, retries, the shared rate limit, which
 the VLM agents call through), the agents, the search drivers (ParallelWorld and the baselines,
-against the world and agent interfaces), the cluster (the world on Ray actors), the client
+against the world and agent interfaces), the methods (one registry of Passive, Active and
+ParallelWorld over those drivers), the cluster (the world on Ray actors), the client
 (``ParallelWorld``, which puts them together), the benchmark, and the command line with its config
 tools and the package's lazy facade on top.
 """
@@ -41,6 +42,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("vlm", ("pw_ray.vlm.*",)),
     ("agents", ("pw_ray.agents.*",)),
     ("search", ("pw_ray.search.*",)),
+    ("methods", ("pw_ray.methods.*",)),
     ("cluster", ("pw_ray.cluster.*",)),
     ("client", ("pw_ray.client", "pw_ray._calls")),
     ("bench", ("pw_ray.bench.*",)),

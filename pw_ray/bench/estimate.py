@@ -23,41 +23,17 @@ same agent calls, send nothing and cost nothing.
 
 from __future__ import annotations
 
-import json
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from pw_ray.agents.backends import provider_for
-from pw_ray.agents.vlm import (
-    ACTIVE_SCHEMA,
-    ACTIVE_SYSTEM,
-    ANSWER_SCHEMA,
-    ANSWER_SYSTEM,
-    RANKING_SCHEMA,
-    VERIFIER_SYSTEM,
-)
 from pw_ray.config import ProviderConfig, RunConfig, SearchConfig, VariantConfig
-from pw_ray.search.schedule import width
+from pw_ray.methods import Calls, method_named
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.vlm.messages import IMAGE_TOKENS
 
 LABEL_TOKENS = 10
-
-
-@dataclass
-class Calls:
-    """Calls of one role: how many, their images and their text tokens."""
-
-    calls: int = 0
-    images: int = 0
-    text_tokens: int = 0
-
-    def add(self, images: int, text_tokens: int, calls: int = 1) -> None:
-        self.calls += calls
-        self.images += images
-        self.text_tokens += text_tokens * calls
 
 
 @dataclass
@@ -74,42 +50,6 @@ class Estimate:
     output_tokens: int = 0
     cost: float | None = 0.0
     """Dollars; ``None`` when a model has no price."""
-
-
-def _text(system: str, schema: dict[str, object], task: TaskRecord) -> int:
-    options = json.dumps(task.options)
-    return (len(system) + len(json.dumps(schema)) + len(task.question) + len(options)) // 4
-
-
-def question_calls(
-    method: str, task: TaskRecord, actions: int, search: SearchConfig, active_steps: int, max_images: int
-) -> tuple[Calls, Calls]:
-    """(verifier calls, answer and policy calls) of one question run to its budget."""
-    spec = task.mujoco
-    refs = len(spec.reference_images) if spec is not None else 0
-    verifier, answer = Calls(), Calls()
-    answer_text = _text(ANSWER_SYSTEM, ANSWER_SCHEMA, task)
-    if method == "passive":
-        answer.add(refs + 1, answer_text)
-    elif method == "active":
-        policy_text = _text(ACTIVE_SYSTEM, ACTIVE_SCHEMA, task)
-        for i in range(1, active_steps + 2):
-            answer.add(i, policy_text)
-        answer.add(refs + active_steps + 1, answer_text)
-    else:
-        rank_text = _text(VERIFIER_SYSTEM, RANKING_SCHEMA, task)
-        kept = 1
-        for t in range(1, search.max_steps + 1):
-            candidates = kept * actions
-            fixed = refs + t
-            if fixed + candidates <= max_images or candidates <= 2:
-                verifier.add(fixed + candidates, rank_text)
-            else:
-                chunks = math.ceil(candidates / max(2, max_images - fixed))
-                verifier.add(fixed * (chunks + 1) + candidates, rank_text, calls=chunks + 1)
-            answer.add(refs + t + 1, answer_text)
-            kept = min(width(t, task.big_task, search.schedule), candidates)
-    return verifier, answer
 
 
 def _price(provider: ProviderConfig, model: str, calls: Calls) -> float | None:
@@ -139,14 +79,8 @@ def estimate(
             providers[est.agents] = provider_for(est.agents, config)
         provider = providers[est.agents]
         max_images = provider.max_images_per_request if provider is not None else 16
-        verifier, answer = question_calls(
-            variant.method,
-            task,
-            actions_of[task.id],
-            searches[variant.name],
-            config.active.max_steps,
-            max_images,
-        )
+        effective = config.model_copy(update={"search": searches[variant.name]})
+        verifier, answer = method_named(variant.method).calls(task, actions_of[task.id], effective, max_images)
         est.calls += verifier.calls + answer.calls
         if provider is None:
             continue  # offline agents: the same calls, nothing sent, nothing paid

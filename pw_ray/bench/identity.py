@@ -38,6 +38,7 @@ from typing import Any
 from pw_ray.agents.backends import provider_for
 from pw_ray.bench.log import RUN_META, Row
 from pw_ray.config import RunConfig, SearchConfig, VariantConfig
+from pw_ray.methods import flatten, method_named
 from pw_ray.tasks.records import BUILTIN_SCENE_PREFIX, TaskRecord
 
 #: Settings that never change a row's result (dotted prefixes, within the sections below).
@@ -63,16 +64,6 @@ def _digest(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:16]
 
 
-def flatten(prefix: str, value: Any) -> dict[str, Any]:
-    """``{"a": {"b": 1}}`` -> ``{"prefix.a.b": 1}``; lists stay values."""
-    if isinstance(value, Mapping) and value:
-        out: dict[str, Any] = {}
-        for key, inner in value.items():
-            out.update(flatten(f"{prefix}.{key}", inner))
-        return out
-    return {prefix: value}
-
-
 def variant_settings(config: RunConfig, variant: VariantConfig, search: SearchConfig) -> dict[str, Any]:
     """Every setting that changes the variant's results, as ``{dotted key: value}``.
 
@@ -81,17 +72,7 @@ def variant_settings(config: RunConfig, variant: VariantConfig, search: SearchCo
     agents = variant.agents or config.agents
     out: dict[str, Any] = {"variant.method": variant.method, "variant.agents": agents}
     out.update(flatten("world", config.world.model_dump(mode="json")))
-    if variant.method == "parallelworld":
-        data = search.model_dump(mode="json")
-        # the schedule's unused half cannot change anything
-        unused = ("fixed_k",) if search.schedule.kind == "alternating" else ("default", "categories")
-        data["schedule"] = {k: v for k, v in data["schedule"].items() if k not in unused}
-        out.update(flatten("search", data))
-    elif variant.method == "active":
-        out.update(flatten("active", config.active.model_dump(mode="json")))
-    elif variant.method == "passive":
-        # Passive forces a final choice when its one answer is below the Active threshold
-        out["active.threshold"] = config.active.threshold
+    out.update(method_named(variant.method).settings(config.model_copy(update={"search": search})))
     provider = provider_for(agents, config)
     if provider is not None:
         out.update(flatten("provider", provider.model_dump(mode="json")))

@@ -27,6 +27,7 @@ from pw_ray.bench.progress import BenchProgress
 from pw_ray.client import ParallelWorld, SolveProgress
 from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, VariantConfig
 from pw_ray.errors import BenchError, ConfigError, Interrupted, one_line
+from pw_ray.methods import method_named
 from pw_ray.search.result import SolveResult
 from pw_ray.tasks.loader import load_tasks
 from pw_ray.tasks.records import TaskRecord
@@ -52,9 +53,7 @@ def _identity(variant: VariantConfig, task: TaskRecord, agents: str) -> dict[str
         "variant": variant.name,
         "method": variant.method,
         "agents": agents,
-        "width": f"K={variant.fixed_k}"
-        if variant.fixed_k
-        else ("schedule" if variant.method == "parallelworld" else "-"),
+        "width": method_named(variant.method).width(variant.fixed_k),
         "task_id": task.id,
         "category": task.big_task,
         "subcategory": task.small_task,

@@ -19,8 +19,10 @@ from typing import Any
 
 from pw_ray.bench.report.data import normalize
 from pw_ray.bench.report.stats import Proportion, paired
+from pw_ray.methods import METHODS
 
-METHOD_COLUMNS = (("passive", "Passive"), ("active", "Active"), ("parallelworld", "ParallelWorld"))
+METHOD_COLUMNS = tuple((m.name, m.label) for m in METHODS.values())
+"""Table 1's columns: (method, label) in registry order."""
 
 TIME_FIELDS = {
     "busy_s": ("busy time per question", "the simulator, agent and rate-limiter seconds the question itself used"),
@@ -66,8 +68,14 @@ def cell(rows: Sequence[dict[str, Any]], time_key: str = "wall_s") -> dict[str, 
     }
 
 
+def has_widths(row: dict[str, Any]) -> bool:
+    """Whether the row's method keeps a width per step (its rows are compared in Table 2)."""
+    method = METHODS.get(row["method"])
+    return method is not None and method.widths
+
+
 def is_schedule(row: dict[str, Any]) -> bool:
-    return row["method"] == "parallelworld" and row["width"] == "schedule"
+    return has_widths(row) and row["width"] == "schedule"
 
 
 def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -78,7 +86,7 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     # Table 1: the ParallelWorld column is the schedule variant (widths come in table 2)
     by_method: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
     for r in rows:
-        if r["method"] != "parallelworld" or is_schedule(r):
+        if not has_widths(r) or is_schedule(r):
             by_method[(r["method"], r["category"], r["subcategory"])].append(r)
     table1 = []
     for category, sub in subs:
@@ -92,10 +100,10 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         group = [r for (m, _, _), rs in by_method.items() if m == method for r in rs]
         overall1[label] = cell(group, tkey) if group else None
     # Table 2: width settings of ParallelWorld
-    widths = sorted({r["width"] for r in rows if r["method"] == "parallelworld"}, key=lambda w: (w != "schedule", w))
+    widths = sorted({r["width"] for r in rows if has_widths(r)}, key=lambda w: (w != "schedule", w))
     cells: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
     for r in rows:
-        if r["method"] == "parallelworld":
+        if has_widths(r):
             cells[(r["subcategory"], r["width"])].append(r)
     table2 = []
     for sub in sorted({s for _, s in subs}):
