@@ -13,7 +13,7 @@ import os
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pw_ray._calls import check_options, check_task, check_tasks, run_sync
 from pw_ray._memory import release_freed_heap
@@ -22,7 +22,7 @@ from pw_ray.agents.base import counting_queued
 from pw_ray.agents.vlm import Ledger
 from pw_ray.config import ProviderConfig, RunConfig, ScheduleConfig, SearchConfig, validate
 from pw_ray.errors import ConfigError
-from pw_ray.methods import method_named
+from pw_ray.methods import Method, method_named
 from pw_ray.search.interfaces import Pair, TaskWorld, Transition
 from pw_ray.search.result import SolveResult
 from pw_ray.search.timing import Clock, TimedWorld, timed_agents
@@ -30,6 +30,9 @@ from pw_ray.tasks.answers import score
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.tasks.references import load_reference_images
 from pw_ray.world.observation import Needs
+
+if TYPE_CHECKING:
+    from pw_ray.cluster.pool import SimulatorPool  # imports Ray: only where a pool is started
 
 
 def _schedule(value: Any) -> ScheduleConfig:
@@ -139,37 +142,32 @@ def resolve_config(config: RunConfig | str | Path | None = None, **overrides: An
     return cfg
 
 
-class ParallelWorld:
-    """Solve questions with ParallelWorld search or a baseline, on a Ray pool of simulators.
+class Session:
+    """What a client holds from first use to :meth:`close`: Ray (started when something needs
+    it), the simulator pool and the agent backends; and how one question runs on them."""
 
-    With no arguments: the paper's search defaults, the offline agents and a local Ray cluster
-    (started if none is running; ``RAY_ADDRESS`` is respected). Use as a context manager, or
-    call :meth:`close`, to release the simulator actors.
-    """
-
-    def __init__(self, config: RunConfig | str | Path | None = None, **overrides: Any) -> None:
-        self.config = resolve_config(config, **overrides)
-        self._pool: Any = None
+    def __init__(self, config: RunConfig) -> None:
+        self.config = config
+        self.pool: SimulatorPool | None = None
+        """The simulator actors, once started (never for ``pool.backend: local``)."""
         self._backends: dict[str, AgentBackend] = {}
-        self.agents = self._backend(self.config.agents).agents  # a bad backend fails here
 
-    def _backend(self, name: str) -> AgentBackend:
+    def backend(self, name: str) -> AgentBackend:
+        """The agents backend ``name``, opened on first use and kept until :meth:`close`."""
         if name not in self._backends:
             self._backends[name] = open_backend(name, self.config, self._start_workers)
         return self._backends[name]
 
-    # -- lifecycle -------------------------------------------------------------------------
+    def start(self, agents: str) -> None:
+        """Start Ray and the pool here, in the caller's thread, as far as a solve with backend
+        ``agents`` needs them: Ray sets its signal handlers only from the main thread, and the sync
+        calls may run their coroutine on a helper thread."""
+        if self.config.pool.backend != "local":
+            self.ensure_pool()
+        elif self.backend(agents).uses_ray:
+            self.ensure_ray()
 
-    def _ensure_pool(self) -> Any:
-        if self.config.pool.backend == "local" or self._pool is not None:
-            return self._pool
-        from pw_ray.cluster.pool import SimulatorPool
-
-        self._ensure_ray()
-        self._pool = SimulatorPool(self.config.pool, self.config.world)
-        return self._pool
-
-    def _ensure_ray(self) -> None:
+    def ensure_ray(self) -> None:
         import ray
 
         if not ray.is_initialized():
@@ -181,18 +179,88 @@ class ParallelWorld:
                 runtime_env={"env_vars": {"MUJOCO_GL": gl, "PYOPENGL_PLATFORM": gl}},
             )
 
+    def ensure_pool(self) -> SimulatorPool | None:
+        """The simulator pool, started on first use; ``None`` for ``pool.backend: local``."""
+        if self.config.pool.backend == "local" or self.pool is not None:
+            return self.pool
+        from pw_ray.cluster.pool import SimulatorPool
+
+        self.ensure_ray()
+        self.pool = SimulatorPool(self.config.pool, self.config.world)
+        return self.pool
+
     def _start_workers(self, provider: ProviderConfig) -> Workers:
-        self._ensure_ray()
+        self.ensure_ray()
         from pw_ray.vlm.worker import VLMWorkerPool
 
         return VLMWorkerPool(provider, [provider.verifier_model, provider.answer_model], provider.workers)
 
+    def world(self, task: TaskRecord, needs: Needs) -> TaskWorld:
+        """One question's world: on the pool, or in this process for ``pool.backend: local``."""
+        pool = self.ensure_pool()
+        if pool is None:
+            from pw_ray.cluster.local import LocalWorld  # MuJoCo in this process only when asked for
+
+            return LocalWorld(task, self.config.world, needs)
+        from pw_ray.cluster.world import RayWorld
+
+        return RayWorld(pool, task, needs)
+
+    async def solve(
+        self,
+        task: TaskRecord,
+        method: Method,
+        backend: AgentBackend,
+        config: RunConfig,
+        progress: SolveProgress | None = None,
+    ) -> SolveResult:
+        """Solve ``task`` with ``method`` and ``backend``'s agents under ``config``, and grade it."""
+        refs = load_reference_images(task)
+        backend.check(task, refs)  # before any simulator work
+        world = self.world(task, method.needs(backend.needs, config.search))
+        if progress is not None:
+            world = _Tracked(world, progress)
+        clock = Clock()  # busy time: the simulators' own seconds and the agents' calls
+        timed, roles = TimedWorld(world, clock), timed_agents(backend.agents, clock)
+        try:
+            # one ledger per solve: concurrent solves of the same task id keep separate accounts
+            with backend.usage() as spent, counting_queued() as queued:
+                if progress is not None:
+                    progress.ledger = spent
+                blind = task.without_answer()  # the search never holds the ground truth
+                result = await method.solve(blind, timed, roles, refs, config)
+            result.correct = score(task, result.parsed) if task.answer is not None else None
+            _account(result, spent)
+            clock.fill(result.stats, limiter_wait_s=spent.limiter_wait_s, queued_s=queued.seconds)
+            return result
+        finally:
+            await world.close()
+
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
+        """Shut the pool down and close the backends (their workers); Ray itself stays, for the
+        other clients that may share it."""
+        if self.pool is not None:
+            self.pool.shutdown()
+            self.pool = None
         for backend in self._backends.values():
             backend.close()
+
+
+class ParallelWorld:
+    """Solve questions with ParallelWorld search or a baseline, on a Ray pool of simulators.
+
+    With no arguments: the paper's search defaults, the offline agents and a local Ray cluster
+    (started if none is running; ``RAY_ADDRESS`` is respected). Use as a context manager, or
+    call :meth:`close`, to release the simulator actors.
+    """
+
+    def __init__(self, config: RunConfig | str | Path | None = None, **overrides: Any) -> None:
+        self.config = resolve_config(config, **overrides)
+        self.session = Session(self.config)
+        self.agents = self.session.backend(self.config.agents).agents  # a bad backend fails here
+
+    def close(self) -> None:
+        self.session.close()
 
     def __enter__(self) -> ParallelWorld:
         return self
@@ -208,18 +276,6 @@ class ParallelWorld:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-    # -- solving ---------------------------------------------------------------------------
-
-    def _world(self, task: TaskRecord, needs: Needs) -> TaskWorld:
-        pool = self._ensure_pool()
-        if pool is None:
-            from pw_ray.cluster.local import LocalWorld  # MuJoCo in this process only when asked for
-
-            return LocalWorld(task, self.config.world, needs)
-        from pw_ray.cluster.world import RayWorld
-
-        return RayWorld(pool, task, needs)
 
     async def solve_async(
         self,
@@ -237,45 +293,16 @@ class ParallelWorld:
         up to date while the question runs (how far it got, also when it fails).
         """
         try:
-            return await self._solve(task, method, search, agents, progress)
+            task = check_task(task, "solve()")
+            check_options(method, search, agents, "solve()")
+            backend = self.session.backend(agents or self.config.agents)
+            chosen = method_named(method or self.config.method)
+            config = self.config if search is None else self.config.model_copy(update={"search": search})
+            return await self.session.solve(task, chosen, backend, config, progress)
         finally:
             # the question's search tree is garbage now; without this the driver stays at the
             # heaviest question's high-water mark (pw_ray/_memory.py)
             release_freed_heap()
-
-    async def _solve(
-        self,
-        task: TaskRecord,
-        method: str | None,
-        search: SearchConfig | None,
-        agents: str | None,
-        progress: SolveProgress | None,
-    ) -> SolveResult:
-        task = check_task(task, "solve()")
-        check_options(method, search, agents, "solve()")
-        backend = self._backend(agents or self.config.agents)
-        chosen = method_named(method or self.config.method)
-        config = self.config if search is None else self.config.model_copy(update={"search": search})
-        refs = load_reference_images(task)
-        backend.check(task, refs)  # before any simulator work
-        world = self._world(task, chosen.needs(backend.needs, config.search))
-        if progress is not None:
-            world = _Tracked(world, progress)
-        clock = Clock()  # busy time: the simulators' own seconds and the agents' calls
-        timed, roles = TimedWorld(world, clock), timed_agents(backend.agents, clock)
-        try:
-            # one ledger per solve: concurrent solves of the same task id keep separate accounts
-            with backend.usage() as spent, counting_queued() as queued:
-                if progress is not None:
-                    progress.ledger = spent
-                blind = task.without_answer()  # the search never holds the ground truth
-                result = await chosen.solve(blind, timed, roles, refs, config)
-            result.correct = score(task, result.parsed) if task.answer is not None else None
-            _account(result, spent)
-            clock.fill(result.stats, limiter_wait_s=spent.limiter_wait_s, queued_s=queued.seconds)
-            return result
-        finally:
-            await world.close()
 
     def solve(
         self,
@@ -287,7 +314,7 @@ class ParallelWorld:
         progress: SolveProgress | None = None,
     ) -> SolveResult:
         """Solve one question (also inside a running event loop, e.g. Jupyter); see :meth:`solve_async`."""
-        self._start(agents)
+        self.session.start(agents if isinstance(agents, str) and agents else self.config.agents)
         return run_sync(self.solve_async(task, method, search, agents, progress=progress))
 
     async def solve_many_async(
@@ -325,13 +352,5 @@ class ParallelWorld:
         """Solve many questions concurrently on one pool; ``on_result`` is called as each finishes.
 
         Works inside a running event loop too (e.g. Jupyter); see :meth:`solve_many_async`."""
-        self._start(agents)
+        self.session.start(agents if isinstance(agents, str) and agents else self.config.agents)
         return run_sync(self.solve_many_async(tasks, method, on_result, search, agents))
-
-    def _start(self, agents: object) -> None:
-        """Start Ray and the pool here, in the caller's thread: Ray sets its signal handlers only
-        from the main thread, and the sync calls may run their coroutine on a helper thread."""
-        if self.config.pool.backend != "local":
-            self._ensure_pool()
-        elif self._backend(agents if isinstance(agents, str) and agents else self.config.agents).uses_ray:
-            self._ensure_ray()

@@ -50,7 +50,7 @@ def test_killing_an_actor_mid_expansion_changes_nothing(pw: ParallelWorld) -> No
 
     task = MINI.by_id("counting-000")
     clean = pw.solve(task)
-    pool = pw._ensure_pool()
+    pool = pw.session.ensure_pool()
     before = pool.replaced
 
     async def with_fault() -> SolveResult:

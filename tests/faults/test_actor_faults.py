@@ -55,9 +55,13 @@ def test_killing_an_actor_during_a_bench_loses_nothing(
         )
         runner.start()
         deadline = time.time() + 240
-        while time.time() < deadline and runner.is_alive() and (client._pool is None or client._pool.calls_started < 3):
+        while (
+            time.time() < deadline
+            and runner.is_alive()
+            and (client.session.pool is None or client.session.pool.calls_started < 3)
+        ):
             time.sleep(0.005)
-        pool = client._pool
+        pool = client.session.pool
         assert pool is not None and runner.is_alive(), "the bench ended before an actor could be killed"
         ray.kill(pool.handles[0], no_restart=True)
         runner.join(timeout=300)

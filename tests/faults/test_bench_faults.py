@@ -22,6 +22,8 @@ from pw_ray import ParallelWorld
 from pw_ray.bench import read_rows, run_bench
 from pw_ray.bench.log import FAILURES, LOCK, RESULTS
 from pw_ray.cli import main
+from pw_ray.client import Session
+from pw_ray.config import RunConfig
 from pw_ray.errors import BenchError, RenderError, RunLockedError
 from pw_ray.overrides import select_variants
 from pw_ray.search.interfaces import Pair, TaskWorld, Transition
@@ -64,16 +66,24 @@ class _FailsDeep:
         await self._world.close()
 
 
-class _FaultyClient(ParallelWorld):
-    """ParallelWorld whose worlds of one task fail two actions deep (the seam is ``_world``)."""
+class _FaultySession(Session):
+    """A Session whose worlds of one task fail two actions deep (the seam is ``Session.world``)."""
 
-    def __init__(self, cfg: object, task_id: str) -> None:
-        super().__init__(cfg)  # type: ignore[arg-type]
+    def __init__(self, cfg: RunConfig, task_id: str) -> None:
+        super().__init__(cfg)
         self.task_id = task_id
 
-    def _world(self, task: TaskRecord, needs: Needs) -> TaskWorld:
-        world = super()._world(task, needs)
+    def world(self, task: TaskRecord, needs: Needs) -> TaskWorld:
+        world = super().world(task, needs)
         return _FailsDeep(world, 2) if task.id == self.task_id else world
+
+
+class _FaultyClient(ParallelWorld):
+    """ParallelWorld on a :class:`_FaultySession`."""
+
+    def __init__(self, cfg: RunConfig, task_id: str) -> None:
+        super().__init__(cfg)
+        self.session = _FaultySession(self.config, task_id)
 
 
 def test_failing_questions_become_rows_and_are_retried(tmp_path: Path) -> None:

@@ -174,7 +174,7 @@ def test_concurrent_solves_of_one_task_keep_separate_ledgers() -> None:
         return Reply(text, Usage(tokens, 1), model, images=prompt.images, cost=tokens / 1000)
 
     with ParallelWorld(agents="vlm", provider=cfg(name="ledgers"), pool={"backend": "local"}) as pw:
-        pw._backend("vlm").vlm.complete = complete  # type: ignore[attr-defined]  # the worker seam
+        pw.session.backend("vlm").vlm.complete = complete  # type: ignore[attr-defined]  # the worker seam
 
         async def both() -> list[Any]:
             return list(await asyncio.gather(*(pw.solve_async(task, "passive") for _ in range(2))))
@@ -288,7 +288,7 @@ def test_a_reference_image_the_provider_refuses_fails_its_question_before_any_wo
             answer_model="a",
         )
         with ParallelWorld(agents="vlm", provider=provider, pool={"backend": "local"}) as pw:
-            pw._world = lambda *_: pytest.fail("a simulator was opened")  # type: ignore[method-assign]
+            pw.session.world = lambda *_: pytest.fail("a simulator was opened")  # type: ignore[method-assign]
             with pytest.raises(
                 TaskError,
                 match=r"occlusion-000: metadata.mujoco.reference_images\[0\] 'strip.png' is "
