@@ -181,7 +181,7 @@ class Headline(BaseModel):
     """Suite -> hash of its files (see :func:`pw_ray.bench.identity.suite_hashes`)."""
 
 
-class Session(Headline):
+class RunSession(Headline):
     """One ``pw-ray bench`` run into the folder: its headline, what it planned and how it ended."""
 
     planned: dict[str, int] = {}
@@ -198,7 +198,7 @@ class RunMeta(Headline):
     variants: dict[str, str] = {}
     config: dict[str, Any] = {}
     settings: dict[str, dict[str, Any]] = {}
-    sessions: list[Session] = []
+    sessions: list[RunSession] = []
     log_format: int = LOG_FORMAT
 
     def data(self) -> dict[str, Any]:
@@ -336,7 +336,7 @@ class RunFolder:
 
     def begin(
         self,
-        session: Session,
+        session: RunSession,
         variants: Mapping[str, str],
         settings: Mapping[str, Mapping[str, Any]],
         config: Mapping[str, Any],

@@ -22,7 +22,7 @@ from typing import Any
 from pw_ray.agents.backends import check_backends
 from pw_ray.agents.vlm import Ledger
 from pw_ray.bench import identity
-from pw_ray.bench.log import RESULTS, Row, RowError, RunFolder, RunMeta, Session, TraceTask, now
+from pw_ray.bench.log import RESULTS, Row, RowError, RunFolder, RunMeta, RunSession, TraceTask, now
 from pw_ray.bench.progress import BenchProgress
 from pw_ray.client import ParallelWorld, SolveProgress
 from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, VariantConfig
@@ -315,7 +315,7 @@ def _begin_session(
     plan: identity.Plan,
 ) -> RunMeta:
     """Record this run in ``run.json``: versions, task files, the settings of every variant, the plan."""
-    session = Session(
+    session = RunSession(
         started=now(),
         ended=None,
         config_source=source,

@@ -31,7 +31,7 @@ from pw_ray.bench.log import (
     RowError,
     RunFolder,
     RunMeta,
-    Session,
+    RunSession,
     TraceTask,
 )
 from pw_ray.bench.runner import failed_row
@@ -127,7 +127,7 @@ def test_a_run_json_of_the_first_release_is_carried_on(tmp_path: Path) -> None:
     folder = RunFolder(tmp_path)
     assert folder.meta().sessions == [] and folder.meta().pw_ray == "0.0.9"
     with folder.locked():
-        meta = folder.begin(Session(started="then", pw_ray="0.1.0"), {"A": "h1"}, {"h1": {"k": 1}}, {"c": 1})
+        meta = folder.begin(RunSession(started="then", pw_ray="0.1.0"), {"A": "h1"}, {"h1": {"k": 1}}, {"c": 1})
         folder.end(meta, 3, False)
     data = json.loads((tmp_path / RUN_META).read_text())
     assert "config_hash" not in data and data["log_format"] == LOG_FORMAT and data["pw_ray"] == "0.1.0"
@@ -140,7 +140,7 @@ def test_a_new_session_keeps_every_settings_hash_ever_used(old_run: Path) -> Non
     folder = RunFolder(old_run)
     before = folder.meta()
     with folder.locked():
-        folder.end(folder.begin(Session(started="now"), {"A": "new"}, {"new": {"k": 2}}, {}), 0, True)
+        folder.end(folder.begin(RunSession(started="now"), {"A": "new"}, {"new": {"k": 2}}, {}), 0, True)
     after = folder.meta()
     assert set(after.settings) == set(before.settings) | {"new"} and after.variants == {"A": "new"}
     assert after.sessions[:2] == before.sessions and after.sessions[2].interrupted is True
@@ -232,7 +232,7 @@ def _take_failed(folder: RunFolder) -> Path:
 
 
 def _begin(folder: RunFolder) -> Path:
-    folder.begin(Session(started="now"), {}, {}, {})
+    folder.begin(RunSession(started="now"), {}, {}, {})
     return folder.root / RUN_META
 
 
@@ -310,8 +310,8 @@ WRITES: dict[str, Callable[[RunFolder], object]] = {
     "record": lambda f: f.record(_row()),
     "take_failed": lambda f: f.take_failed({PASSIVE_FAILED}),
     "supersede": lambda f: f.supersede(f.rows()[:1]),
-    "begin": lambda f: f.begin(Session(), {}, {}, {}),
-    "end": lambda f: f.end(RunMeta(sessions=[Session()]), 0, False),
+    "begin": lambda f: f.begin(RunSession(), {}, {}, {}),
+    "end": lambda f: f.end(RunMeta(sessions=[RunSession()]), 0, False),
     "write_trace": lambda f: f.write_trace("A", TraceTask(id="t1"), {}, [b"\xff\xd8"], {0: b"\xff\xd8"}),
     "repair": lambda f: f.rows(repair=True),
 }
