@@ -12,6 +12,11 @@ measured in separate runs).
     python benchmarks/offline_accuracy.py [--suite builtin] [--subcategories cabinet ...] [--limit N]
         [--variants Active "PW schedule" ...] [--json results.json]
     python benchmarks/offline_accuracy.py --from-json run1.json run2.json [--variants ...]
+    python benchmarks/offline_accuracy.py --zoo N [--zoo-seed S] [--variants ...]
+
+--zoo N runs N questions of the zoo (tests/agents/zoo.py: scenes and wordings the agents were
+not written for, every relation in turn) instead of a suite, drawn with a fresh seed unless
+--zoo-seed gives one; the seed is printed, so a draw can be rerun.
 """
 
 from __future__ import annotations
@@ -19,7 +24,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import secrets
 import statistics
+import sys
 import time
 from collections import defaultdict
 from dataclasses import dataclass
@@ -142,6 +149,8 @@ def main() -> None:
         help="only these subcategories: a record's small_task, or a built-in generator's slug (e.g. cabinet)",
     )
     parser.add_argument("--limit", type=int, default=None, help="only the first N questions of every subcategory")
+    parser.add_argument("--zoo", type=int, metavar="N", help="N zoo questions instead of --suite (tests/agents/zoo.py)")
+    parser.add_argument("--zoo-seed", type=int, help="the zoo draw's seed (default: a fresh one, printed)")
     parser.add_argument("--variants", nargs="*", default=list(VARIANTS), choices=list(VARIANTS))
     parser.add_argument("--concurrency", type=int, default=4)
     parser.add_argument("--json", help="also write every row as JSON here")
@@ -153,7 +162,15 @@ def main() -> None:
         print(f"rows of {len(args.from_json)} file(s): {', '.join(args.from_json)}")
         report(questions, merged)
         return
-    tasks = list(pw_ray.load_tasks(args.suite))
+    if args.zoo is not None:
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the zoo lives with the tests
+        from tests.agents.zoo import draw
+
+        seed = args.zoo_seed if args.zoo_seed is not None else secrets.randbelow(2**31)
+        print(f"zoo: {args.zoo} questions drawn with --zoo-seed {seed}", flush=True)
+        tasks = draw(args.zoo, seed)
+    else:
+        tasks = list(pw_ray.load_tasks(args.suite))
     if args.subcategories is not None:
         tasks = [t for t in tasks if _subcategory_selected(t, args.subcategories)]
         if not tasks:
