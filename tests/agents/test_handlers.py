@@ -358,3 +358,148 @@ def test_which_container_holds_an_object() -> None:
     q = question("Which box holds the red cube: the blue box or the green box?", ["blue box", "green box"])
     reply = ANSWER.answer_sync(q, views(world, registry, [ABOVE]))
     assert reply.answer == "green box" and reply.confidence > 0.8, reply.reasoning
+
+
+# -- yes/no relations, elevation: read from the question's form, measured on points --------------
+
+RELATION_REGISTRY = _registry(("block", "block", "blue block"), ("cube", "cube", "red cube"))
+
+
+@pytest.mark.parametrize(
+    ("text", "kind", "answer_when_on"),
+    [
+        ("Is the red cube resting on the blue block?", "on", "yes"),
+        ("Is the red cube on top of the blue block?", "on", "yes"),
+        ("Does the blue block hold up the red cube?", "on", "yes"),
+        ("Is the red cube supported by the blue block?", "on", "yes"),
+    ],
+)
+@pytest.mark.parametrize("on", [True, False])
+def test_resting_on_is_the_surface_under_it_whatever_the_wording(
+    text: str, kind: str, answer_when_on: str, on: bool
+) -> None:
+    world = body("block", (0.06, 0.06, 0.03), BLUE, 0.05, 0.0)
+    # on the block, or beside it on the table against its side: touching it, not resting on it
+    world += (
+        body("cube", (0.02, 0.02, 0.02), RED, 0.05, 0.0, TOP + 0.062)
+        if on
+        else body("cube", (0.02, 0.02, 0.02), RED, 0.05, -0.081)
+    )
+    q = question(text, ["yes", "no"])
+    assert classify(q) is QuestionKind.RELATION
+    reply = ANSWER.answer_sync(q, views(world, RELATION_REGISTRY, [ABOVE, SIDE]))
+    assert reply.answer == (answer_when_on if on else "no"), reply.reasoning
+    assert reply.confidence > 0.6, reply.reasoning
+
+
+@pytest.mark.parametrize("inside", [True, False])
+@pytest.mark.parametrize(
+    ("text", "negated"),
+    [
+        ("Is the red cube inside the blue box?", False),
+        ("Does the blue box contain the red cube?", False),
+        ("Is the red cube outside the blue box?", True),
+    ],
+)
+def test_inside_or_outside_a_box_seen_from_above(text: str, negated: bool, inside: bool) -> None:
+    world = open_box("box", (0.05, 0.0, TOP), (0.07, 0.07, 0.035), BLUE)
+    world += body("cube", (0.02, 0.02, 0.02), RED, 0.05, 0.0 if inside else 0.16, TOP + (0.016 if inside else 0.0))
+    registry = [
+        {"name": "box", "category": "box", "display_name": "blue box", "container": True},
+        {"name": "cube", "category": "cube", "display_name": "red cube"},
+        {"name": "table", "category": "table"},
+    ]
+    q = question(text, ["no", "yes"])
+    reply = ANSWER.answer_sync(q, views(world, registry, [ABOVE]))
+    assert reply.answer == ("yes" if inside != negated else "no"), reply.reasoning
+
+
+def test_a_relation_between_objects_not_both_seen_is_unknown() -> None:
+    world = screen(0.0, height=0.2) + body("block", (0.04, 0.04, 0.02), BLUE, 0.25, 0.0)
+    world += body("cube", (0.02, 0.02, 0.02), RED, -0.2, 0.25)
+    registry = [*RELATION_REGISTRY, {"name": "screen", "category": "screen"}]
+    reply = ANSWER.answer_sync(
+        question("Is the red cube on the blue block?", ["yes", "no"]), views(world, registry, [FRONT])
+    )
+    assert reply.answer == "unknown" and reply.confidence == 0.0, reply.reasoning
+
+
+def test_a_gap_question_is_a_contact_question_the_other_way_round() -> None:
+    q = question("Is there a gap between the red cube and the blue box?", ["yes", "no"])
+    assert classify(q) is QuestionKind.CONTACT
+    for gap, answer in ((0.0, "no"), (0.04, "yes")):
+        world = body("a", (0.03, 0.03, 0.03), RED, 0.07, 0.0) + body(
+            "b", (0.03, 0.03, 0.06), BLUE, 0.13 + gap + 0.001, 0.0
+        )
+        reply = ANSWER.answer_sync(q, views(world, CONTACT_REGISTRY, [SIDE]))
+        assert reply.answer == answer, reply.reasoning
+
+
+def test_higher_up_is_where_it_stands_not_how_tall_it_is() -> None:
+    # a small cube on a pedestal against a taller block on the table: the cube is higher up
+    # (seen from above and behind, where the surface at each one's base shows)
+    world = body("pedestal", (0.04, 0.04, 0.05), GREEN, -0.05, 0.0)
+    world += body("cube", (0.015, 0.015, 0.015), RED, -0.05, 0.0, TOP + 0.102)
+    world += body("block", (0.02, 0.02, 0.045), BLUE, 0.2, 0.0)
+    registry = _registry(
+        ("pedestal", "pedestal", "green pedestal"), ("cube", "cube", "red cube"), ("block", "block", "blue block")
+    )
+    for text, answer in (
+        ("Which is higher up: the red cube or the blue block?", "red cube"),
+        ("Which is placed lower: the red cube or the blue block?", "blue block"),
+    ):
+        q = question(text, ["blue block", "red cube"])
+        assert classify(q) is QuestionKind.ELEVATION
+        reply = ANSWER.answer_sync(q, views(world, registry, [ABOVE]))
+        assert reply.answer == answer and reply.confidence > 0.8, reply.reasoning
+    taller = question("Which is taller: the red cube or the blue block?", ["blue block", "red cube"])
+    assert ANSWER.answer_sync(taller, views(world, registry, [ABOVE])).answer == "blue block"
+
+
+def test_the_object_under_a_bench_not_the_one_beside_it() -> None:
+    legs = "".join(
+        f'<geom type="box" size=".006 .006 .06" pos="{0.05 + dx} {dy} {TOP + 0.06}" rgba=".55 .38 .22 1"/>'
+        for dx in (-0.08, 0.08)
+        for dy in (-0.06, 0.06)
+    )
+    world = f'<body name="bench"><geom type="box" size=".09 .07 .006" pos="0.05 0 {TOP + 0.126}" rgba=".55 .38 .22 1"/>{legs}</body>'
+    world += body("under", (0.02, 0.02, 0.02), RED, 0.05, 0.0) + body("beside", (0.02, 0.02, 0.02), BLUE, 0.05, 0.22)
+    registry = [
+        {"name": "bench", "category": "bench", "display_name": "wooden bench"},
+        {"name": "under", "category": "cube", "display_name": "red cube"},
+        {"name": "beside", "category": "cube", "display_name": "blue cube"},
+        {"name": "table", "category": "table"},
+    ]
+    q = question("Which object is under the wooden bench: the blue cube or the red cube?", ["blue cube", "red cube"])
+    reply = ANSWER.answer_sync(q, views(world, registry, [SIDE]))
+    assert reply.answer == "red cube", reply.reasoning
+
+
+@pytest.mark.parametrize(
+    ("text", "phrase"),
+    [
+        ("How many red cubes are on the table?", ["red", "cubes"]),
+        ("Count the red cubes on the table.", ["red", "cubes"]),
+        ("What is the number of red cubes on the floor?", ["red", "cubes"]),
+        ("How many red cubes can be found on the floor in total?", ["red", "cubes"]),
+    ],
+)
+def test_the_counted_phrase_in_every_wording(text: str, phrase: list[str]) -> None:
+    from pw_ray.agents.offline.kinds import counted_phrase, words
+
+    assert counted_phrase(words(text)) == phrase
+
+
+@pytest.mark.parametrize(
+    ("text", "far"),
+    [
+        ("Which is closer to the green cube: the red cube or the blue cube?", False),
+        ("Which lies at a greater distance from the green cube: the red cube or the blue cube?", True),
+        ("Of the red cube and the blue cube, which is farther from the green cube?", True),
+    ],
+)
+def test_distance_wordings(text: str, far: bool) -> None:
+    from pw_ray.agents.offline.kinds import asks_far
+
+    q = question(text, ["red cube", "blue cube"])
+    assert classify(q) is QuestionKind.DISTANCE and asks_far(q) is far

@@ -18,15 +18,19 @@ import numpy as np
 from pw_ray.agents.base import AnswerReply, Question, View
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration, confidence
 from pw_ray.agents.offline.kinds import (
-    FAR_WORDS,
     HIDDEN_WORDS,
     HOLD_WORDS,
     INSIDE_WORDS,
-    LOW_WORDS,
     ON_WORDS,
     RELATION_WORDS,
+    UNDER_WORDS,
     QuestionKind,
+    Relation,
+    asks_far,
+    asks_low,
     counted_phrase,
+    gap_question,
+    reading,
 )
 from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
 from pw_ray.agents.offline.scene import (
@@ -134,6 +138,8 @@ def identify(ev: Evidence) -> AnswerReply:
         constraints.append(lambda p: any(_inside(r, p) for r in refs))
     elif INSIDE_WORDS & words and refs:
         constraints.append(lambda p: any(_inside(p, r) for r in refs))
+    elif UNDER_WORDS & words and refs:
+        constraints.append(lambda p: any(_under(p, r, ev.cal) for r in refs))
     elif ON_WORDS & words and refs:
         constraints.append(
             lambda p: any(
@@ -176,6 +182,22 @@ def _inside(p: Percept, box: Percept) -> bool:
         and np.all(c[:2] < box.hi[:2])
         and p.lo[2] >= box.lo[2] - 0.5 * (box.hi[2] - box.lo[2])
     )
+
+
+def _under(p: Percept, above: Percept, cal: Calibration = CALIBRATION) -> bool:
+    """Whether ``p`` stands under ``above``: its centre within ``above``'s footprint and its top
+    a voxel or more below ``above``'s top (what covers it, a bench's or a shelf's top)."""
+    c = p.centroid
+    return bool(
+        np.all(c[:2] > above.lo[:2])
+        and np.all(c[:2] < above.hi[:2])
+        and float(p.hi[2]) < float(above.hi[2]) - cal.voxel
+    )
+
+
+def _depth_inside(c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    """How far a point lies inside a footprint (negative: outside), in metres."""
+    return float(np.min([c[0] - lo[0], hi[0] - c[0], c[1] - lo[1], hi[1] - c[1]]))
 
 
 # -- count ------------------------------------------------------------------------------------
@@ -290,7 +312,8 @@ def contact(ev: Evidence) -> AnswerReply:
     # a gap within two standard errors of zero (each facing edge is exact to a pixel of a
     # side-on view, so the gap to sqrt 2 pixels) cannot be told from touching
     resolvable = 2 * math.sqrt(2) * sigma * side_on
-    answer = "yes" if gap <= resolvable else "no"
+    # "is there a gap between them" asks the other way round
+    answer = "yes" if (gap <= resolvable) != gap_question(ev.question) else "no"
     conf = confidence(margin=abs(gap - resolvable), sigma=sigma, quality=quality)
     return AnswerReply(
         answer, conf, f"facing surfaces {gap * 100:.1f} cm apart (+-{sigma * 100:.1f} cm, side-on {side_on:.2f})"
@@ -314,7 +337,7 @@ def distance(ev: Evidence) -> AnswerReply:
         return _unknown("the reference or an option has not been seen")
     ref = refs[0]
     dists = {o: float(np.linalg.norm((p.centroid - ref.centroid)[:2])) for o, p in options if p is not None}
-    far = bool(FAR_WORDS & set(tokens(ev.question.text)))
+    far = asks_far(ev.question)
     ordered = sorted(dists, key=dists.__getitem__, reverse=far)
     pick = ordered[0]
     margin = abs(dists[ordered[1]] - dists[pick]) if len(ordered) > 1 else math.inf
@@ -341,7 +364,7 @@ def height(ev: Evidence) -> AnswerReply:
         if s is None or float(p.lo[2]) - s.level > ev.cal.voxel or not p.top_seen:
             bounded.add(o)
         heights[o] = float(p.hi[2]) - (s.level if s is not None else float(p.lo[2]))
-    low = bool(LOW_WORDS & set(tokens(ev.question.text)))
+    low = asks_low(ev.question)
     ordered = sorted(heights, key=heights.__getitem__, reverse=not low)
     pick = ordered[0]
     # a lower bound can still grow: it rules out being the shortest, never being the tallest
@@ -357,6 +380,74 @@ def height(ev: Evidence) -> AnswerReply:
     return AnswerReply(
         pick, confidence(margin=margin, sigma=sigma, quality=min(ev.quality(p) for p in seen)), reasoning
     )
+
+
+def elevation(ev: Evidence) -> AnswerReply:
+    """Which option is higher up (or lower): the level of the surface it stands on, a pedestal's
+    top or the floor, not its own height. An option whose support has not been seen has only its
+    seen bottom, which its hidden base may lie below; it decides nothing."""
+    options = [(o, ev.option(o)) for o in ev.question.option_texts]
+    if any(p is None for _, p in options):
+        return _unknown("not every option has been seen")
+    levels: dict[str, float] = {}
+    unsure: set[str] = set()
+    for o, p in options:
+        assert p is not None
+        s = support_of(p, ev.route, ev.seen, ev.cal)
+        if s is None or float(p.lo[2]) - s.level > ev.cal.voxel:
+            unsure.add(o)
+        levels[o] = s.level if s is not None else float(p.lo[2])
+    low = asks_low(ev.question)
+    ordered = sorted(levels, key=levels.__getitem__, reverse=not low)
+    pick = ordered[0]
+    reasoning = "standing at " + ", ".join(f"{o} {h * 100:.1f} cm" for o, h in levels.items())
+    if unsure:
+        return AnswerReply(pick, 0.5, reasoning + "; not every base has been seen")
+    margin = abs(levels[pick] - levels[ordered[1]]) if len(ordered) > 1 else math.inf
+    seen = [p for _, p in options if p is not None]
+    sigma = max(ev.footprint(p) for p in seen)
+    return AnswerReply(
+        pick, confidence(margin=margin, sigma=sigma, quality=min(ev.quality(p) for p in seen)), reasoning
+    )
+
+
+def relation(ev: Evidence) -> AnswerReply:
+    """Whether the relation a yes/no question asks about holds between its two objects, measured
+    on their points: resting on (the surface under the first is the second's), inside (the
+    first's centre within the second's walls) or under (within its footprint, below its top).
+    The margin is how far the deciding point lies from the boundary it is tested against."""
+    read = reading(ev.question)
+    named = ev.references()
+    if read is None or len(named) < 2:
+        return _unknown("the two objects have not both been seen")
+    figure, ground = (named[1], named[0]) if read.ground_first else (named[0], named[1])
+    if read.relation is Relation.ON:
+        s = support_of(figure, ev.route, ev.seen, ev.cal)
+        if s is None:
+            return _unknown(f"what the {figure.display_name} stands on has not been seen")
+        holds = s.name == ground.name
+        # how far its base is from the other's top when it stands elsewhere; how far inside the
+        # other's top its centre is when it stands on it
+        margin = (
+            _depth_inside(figure.centroid, ground.lo, ground.hi)
+            if holds
+            else abs(float(figure.lo[2]) - float(ground.hi[2]))
+        )
+        found = f"the {figure.display_name} stands on {'the ' + ground.display_name if holds else 'something else'}"
+    elif read.relation is Relation.INSIDE:
+        holds = _inside(figure, ground)
+        margin = abs(_depth_inside(figure.centroid, ground.lo, ground.hi))
+        found = f"the {figure.display_name} is {'inside' if holds else 'outside'} the {ground.display_name}"
+    else:
+        holds = _under(figure, ground, ev.cal)
+        inside = _depth_inside(figure.centroid, ground.lo, ground.hi)
+        margin = abs(min(inside, float(ground.hi[2]) - ev.cal.voxel - float(figure.hi[2])))
+        found = f"the {figure.display_name} is {'' if holds else 'not '}under the {ground.display_name}"
+    answer = "yes" if holds != read.negated else "no"
+    conf = confidence(
+        margin=margin, sigma=_centre_error(ev, [figure, ground]), quality=min(ev.quality(figure), ev.quality(ground))
+    )
+    return AnswerReply(answer, conf, found)
 
 
 # -- containment ------------------------------------------------------------------------------
@@ -544,8 +635,10 @@ HANDLERS: dict[QuestionKind, Callable[[Evidence], AnswerReply]] = {
     QuestionKind.COUNT: count,
     QuestionKind.ORDER: order,
     QuestionKind.CONTACT: contact,
+    QuestionKind.RELATION: relation,
     QuestionKind.DISTANCE: distance,
     QuestionKind.HEIGHT: height,
+    QuestionKind.ELEVATION: elevation,
     QuestionKind.CONTAINMENT: containment,
     QuestionKind.SLIDING: sliding,
     QuestionKind.IDENTIFY: identify,

@@ -19,7 +19,7 @@ import numpy as np
 
 from pw_ray.agents.base import Question, View
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
-from pw_ray.agents.offline.kinds import MEASURED_NAMES, QuestionKind, classify, needs_interaction
+from pw_ray.agents.offline.kinds import MEASURED_NAMES, PAIR_KINDS, classify, needs_interaction
 from pw_ray.agents.perception import COLOUR_WORDS, Percept, focal_pixels, world_points
 from pw_ray.tasks.answers import normalize
 from pw_ray.world.observation import Observation
@@ -265,7 +265,7 @@ def subjects(question: Question, seen: Mapping[str, Percept], cal: Calibration =
     wanted = MEASURED_NAMES.get(kind)
     if wanted is None:
         return None
-    options = [] if kind is QuestionKind.CONTACT else [by_option(seen, o) for o in question.option_texts]
+    options = [] if kind in PAIR_KINDS else [by_option(seen, o) for o in question.option_texts]
     if not all(options):
         return None
     named = [max(found, key=lambda p: p.pixels) for found in options]
@@ -308,7 +308,7 @@ def region(
         rel = {}
     elif measured is not None:
         boxes = [extent(p, support_of(p, route, seen, cal), cal) for p in measured]
-        if kind is QuestionKind.CONTACT:
+        if kind in PAIR_KINDS:  # the space between the two decides too (a gap, a box's inside)
             boxes.append((np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)))
         rel = {}
     for p in rel.values():
