@@ -511,11 +511,12 @@ def _higher(sc: Scene, index: int) -> Body:
     rng = sc.rng
     s = sc.support.scale
     cols = _colours(rng, 3)
-    pedestal = float(rng.uniform(0.1, 0.14)) * s
+    pedestal = float(rng.uniform(0.12, 0.16)) * s
     ped_half = 0.05 * s
     px, py = sc.spot(ped_half * 2)
     sc.box("pedestal", cols[2], (ped_half, ped_half, pedestal / 2), (px, py))
-    small = float(rng.uniform(0.02, 0.025)) * s
+    # small enough that a block 1.3 times its height still tops out below the pedestal's top
+    small = float(rng.uniform(0.015, 0.02)) * s
     shape = str(rng.choice(["cube", "cylinder"]))
     raised, raised_said = sc.thing(shape, cols[0], small, (px, py), base=sc.support.top + pedestal + 0.002)
     raised_height = 2 * shape_geom(shape, small, "1 1 1 1")[1]
