@@ -5,7 +5,8 @@ pipe) a bar would be noise, so one plain line is printed, and flushed, every
 ``bench.progress_every_s`` seconds, plus one at the start and one at the end.
 
 Both show rows done of the rows to run, accuracy so far, agent calls, tokens, cost (``unknown``
-as soon as one row's cost is unknown, never a made-up $0) and an ETA from the remaining work of
+as soon as one row's cost is unknown, never a made-up $0; tokens and cost read ``–`` when no
+variant's agents call a model, since nothing is counted there) and an ETA from the remaining work of
 each variant: for every variant, the mean wall time of its finished questions (this run's, and
 the rows a resumed run keeps) times its questions still to run, summed and divided by the
 questions run at once. A variant with no finished question yet has no estimate, and neither has
@@ -50,17 +51,20 @@ class Snapshot:
     tokens: int
     cost: float | None
     """Dollars so far; ``None`` when some row's cost is unknown."""
+    models: bool
+    """Whether any variant's agents call a model; without one, tokens and cost read ``–``."""
     elapsed_s: float
     eta_s: float | None
     """Seconds left, ``None`` while some variant with work left has no finished question."""
 
     def fields(self) -> str:
         acc = f"{self.correct / self.scored:.1%} ({self.correct}/{self.scored})" if self.scored else "-"
-        cost = "unknown" if self.cost is None else f"${self.cost:.2f}"
+        cost = "–" if not self.models else "unknown" if self.cost is None else f"${self.cost:.2f}"
+        tokens = str(self.tokens) if self.models else "–"
         eta = "?" if self.eta_s is None else duration(self.eta_s)
         failed = f" | failed {self.failed}" if self.failed else ""
         return (
-            f"accuracy {acc}{failed} | calls {self.calls} | tokens {self.tokens} | cost {cost} | "
+            f"accuracy {acc}{failed} | calls {self.calls} | tokens {tokens} | cost {cost} | "
             f"elapsed {duration(self.elapsed_s)} | ETA {eta}"
         )
 
@@ -96,6 +100,8 @@ class BenchProgress:
     label: str = "pw-ray bench"
     notes: Sequence[str] = ()
     """Lines printed once at the start (e.g. which rows a resumed run keeps and why it reruns some)."""
+    models: bool = True
+    """Whether any variant's agents call a model (False for an offline run: no tokens, no cost)."""
 
     def __post_init__(self) -> None:
         self._variants = {name: _Variant(n) for name, n in self.plan.items()}
@@ -164,6 +170,7 @@ class BenchProgress:
                 calls=self._calls,
                 tokens=self._tokens,
                 cost=self._cost,
+                models=self.models,
                 elapsed_s=self.clock() - self._started,
                 eta_s=eta,
             )

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pw_ray.agents.backends import check_backends
+from pw_ray.agents.backends import check_backends, provider_for
 from pw_ray.agents.vlm import Ledger
 from pw_ray.bench import identity
 from pw_ray.bench.log import RESULTS, Row, RowError, RunFolder, RunMeta, RunSession, TraceTask, now
@@ -225,7 +225,8 @@ def _run_locked(
         f"{out}: {plan.kept} rows kept, {len(plan.stale)} to rerun, {len(plan.failed)} failed to retry, {plan.new} new"
     ]
     notes += [f"rerun because {reason}" for reason in plan.reasons]
-    bar = BenchProgress(counts, config.concurrency, mode, bench.progress_every_s, notes=notes)
+    models = any(provider_for(name, config) is not None for name in config.agent_backends())
+    bar = BenchProgress(counts, config.concurrency, mode, bench.progress_every_s, notes=notes, models=models)
     bar.seed([r.data() for r in folder.rows()])  # kept rows: each variant's time per question, for the ETA
     written: list[Row] = []
     failures: list[RowError] = []  # of this run's failed questions

@@ -58,6 +58,13 @@ def test_kept_rows_of_a_resumed_run_give_the_pace_without_counting_as_done() -> 
     assert snap.done == 0 and snap.eta_s == 2 * 2.0 + 2 * 4.0
 
 
+def test_a_run_without_models_shows_no_tokens_or_cost_not_zero() -> None:
+    p = BenchProgress({"a": 2}, mode="off", clock=FakeClock(), models=False)
+    assert "| tokens – | cost – |" in p.snapshot().line()
+    p.update({**_row("a", 1.0), "input_tokens": 0, "output_tokens": 0})
+    assert "| tokens – | cost – |" in p.snapshot().line()
+
+
 def test_unknown_cost_is_unknown_never_zero() -> None:
     p = BenchProgress({"a": 3}, mode="off", clock=FakeClock())
     p.update(_row("a", 1.0, cost=0.25))

@@ -128,6 +128,33 @@ def test_summary_md_states_exclusions_and_intervals(tmp_path: Path) -> None:
     assert "SceneError" in markdown and "`wall_s`" in markdown
 
 
+def test_offline_tokens_and_cost_read_a_dash_and_unpriced_models_unknown(tmp_path: Path) -> None:
+    priced = dict(agents="openai", model_calls=2, input_tokens=900, output_tokens=100)
+    rows = [
+        row("Passive", "a1", True, confidence=0.5),  # offline: nothing was counted, so not "0"
+        row("Passive", "a2", False, confidence=1.0),
+        row("Active", "a1", True, cost=0.25, **priced),
+        row("ParallelWorld", "a1", True, cost=None, **priced),  # a model without a price
+        row("K=2", "a1", True, cost=0.0, **{**priced, "agents": None}),  # an old row: no backend recorded
+    ]
+    summary = summarize(rows)
+    per = summary["per_variant"]
+    assert [per[v]["models"] for v in ("Passive", "Active", "ParallelWorld", "K=2")] == [False, True, True, True]
+    assert per["Passive"]["confidence"] == 0.75
+    paths = write_report(write_run(tmp_path / "run", rows, []))
+    lines = {line.split(" | ")[0].lstrip("| "): line for line in paths.summary_md.read_text().splitlines()}
+    assert "| 0.75 |" in lines["Passive"] and "| 3.0 | – | – | 1.00 |" in lines["Passive"]
+    assert "| 1000 | 0.2500 |" in lines["Active"]
+    assert "| 1000 | unknown |" in lines["ParallelWorld"]
+    assert "| 1000 | 0.0000 |" in lines["K=2"]
+    html = paths.html.read_text()
+    variants = html[html.index("id='variants'") :]
+    passive = variants[variants.index("<td>Passive</td>") :]
+    passive = passive[: passive.index("</tr>")]
+    assert "<td class='num'>0.75</td>" in passive and passive.count("<td class='num'>–</td>") == 2
+    assert ">0.0000<" not in passive
+
+
 # -- results as data -----------------------------------------------------------------------------
 
 

@@ -9,6 +9,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from pw_ray.agents.backends import BACKENDS
 from pw_ray.bench.log import DETAIL_FIELDS, RESULTS, Row, RowError, RunFolder
 from pw_ray.errors import BenchError
 
@@ -56,6 +57,15 @@ def normalize(row: dict[str, Any]) -> dict[str, Any]:
         flat["correct"] = None
     flat["counted"] = flat["status"] == "ok" and flat["correct"] is not None
     return flat
+
+
+def uses_model(row: dict[str, Any]) -> bool:
+    """Whether the row's agents call a model, so that its tokens and cost mean something; rows
+    written before the backend was recorded call one when they made a model call."""
+    agents = row.get("agents")
+    if agents:
+        return agents not in BACKENDS
+    return bool(row.get("model_calls"))
 
 
 def _scalar(value: Any) -> Any:

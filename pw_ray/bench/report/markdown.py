@@ -38,9 +38,21 @@ def number_text(value: float | None, digits: int = 1) -> str:
     return "—" if value is None else f"{value:.{digits}f}"
 
 
-def cost_text(value: float | None) -> str:
-    """Dollars, or "unknown" where a model has no price (never $0 for an unpriced run)."""
+NO_MODEL = "–"
+"""A token or cost cell of agents that call no model: nothing was counted, so not 0."""
+
+
+def cost_text(value: float | None, models: bool = True) -> str:
+    """Dollars; "unknown" where a model has no price (never $0 for an unpriced run), "–" where
+    no model was called."""
+    if not models:
+        return NO_MODEL
     return "unknown" if value is None else f"{value:.4f}"
+
+
+def tokens_text(value: float | None, models: bool = True) -> str:
+    """Mean model tokens, or "–" where no model was called."""
+    return number_text(value, 0) if models else NO_MODEL
 
 
 def p_text(p: float) -> str:
@@ -95,13 +107,14 @@ def to_markdown(summary: dict[str, Any]) -> str:
             )
     lines += ["", "## Per question, by variant (means over ok rows)", ""]
     lines += [
-        "| variant | questions | accuracy | forced | failed | agent calls | model tokens | cost ($) | time (s) | steps |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| variant | questions | accuracy | confidence | forced | failed | agent calls | model tokens | cost ($) | time (s) | steps |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, c in summary["per_variant"].items():
         lines.append(
-            f"| {name} | {c['rows']} | {accuracy_text(c)} | {c['forced']} | {c['failed']} | "
-            f"{number_text(c['agent_calls'])} | {number_text(c['tokens'], 0)} | {cost_text(c['cost'])} | "
+            f"| {name} | {c['rows']} | {accuracy_text(c)} | {number_text(c['confidence'], 2)} | {c['forced']} | "
+            f"{c['failed']} | {number_text(c['agent_calls'])} | {tokens_text(c['tokens'], c['models'])} | "
+            f"{cost_text(c['cost'], c['models'])} | "
             f"{number_text(c['time_s'], 2)} | {number_text(c['steps'])} |"
         )
     if summary["failed"]:

@@ -23,6 +23,7 @@ from pw_ray.bench.report.markdown import (
     p_text,
     pct,
     seconds_text,
+    tokens_text,
 )
 from pw_ray.bench.report.tables import METHOD_COLUMNS
 from pw_ray.bench.report.treesvg import route_ids, tree_svg
@@ -183,6 +184,7 @@ def index_page(
                 "width",
                 "questions",
                 "accuracy",
+                "confidence",
                 "forced",
                 "failed",
                 "no truth",
@@ -196,12 +198,11 @@ def index_page(
             [
                 f"<tr><td>{esc(name)}</td><td>{esc(c['method'])}</td><td>{esc(c['width'])}</td><td class='num'>{c['rows']}</td>"
                 + acc_html(c)
+                + f"<td class='num'>{number_text(c['confidence'], 2)}</td>"
                 + "".join(f"<td class='num'>{v}</td>" for v in (c["forced"], c["failed"], c["no_truth"]))
-                + "".join(
-                    f"<td class='num'>{number_text(c[k], d)}</td>"
-                    for k, d in (("agent_calls", 1), ("model_calls", 1), ("tokens", 0))
-                )
-                + f"<td class='num'>{cost_text(c['cost'])}</td><td class='num'>{number_text(c['steps'], 1)}</td>"
+                + "".join(f"<td class='num'>{number_text(c[k], 1)}</td>" for k in ("agent_calls", "model_calls"))
+                + f"<td class='num'>{tokens_text(c['tokens'], c['models'])}</td>"
+                + f"<td class='num'>{cost_text(c['cost'], c['models'])}</td><td class='num'>{number_text(c['steps'], 1)}</td>"
                 + "".join(f"<td class='num'>{number_text(c.get(k), 3)}</td>" for k in time_cols)
                 + "</tr>"
                 for name, c in summary["per_variant"].items()

@@ -17,7 +17,7 @@ from collections import defaultdict
 from collections.abc import Sequence
 from typing import Any
 
-from pw_ray.bench.report.data import normalize
+from pw_ray.bench.report.data import normalize, uses_model
 from pw_ray.bench.report.stats import Proportion, paired
 from pw_ray.methods import METHODS
 
@@ -128,12 +128,15 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
             "method": rs[0]["method"],
             "width": rs[0]["width"],
             **cell(rs, tkey),
+            "confidence": _mean(_numbers(ok, "confidence")),
             "agent_calls": _mean(_numbers(ok, "agent_calls")),
             "model_calls": _mean(_numbers(ok, "model_calls")),
             "tokens": _mean(_numbers([{"t": (r["input_tokens"] or 0) + (r["output_tokens"] or 0)} for r in ok], "t")),
             # unknown (None) when any row's cost is unknown (a model without a price): a mean over
             # the priced rows alone would read as cheaper than the run was
             "cost": None if any(r.get("cost") is None for r in ok) else _mean(_numbers(ok, "cost")),
+            # False for agents that call no model (offline): their tokens and cost read "–", not 0
+            "models": any(uses_model(r) for r in rs),
         }
         for key in sorted(k for k in {k for r in ok for k in r} if k.endswith("_s") and _numbers(ok, k)):
             entry[f"mean_{key}"] = _mean(_numbers(ok, key))
