@@ -1,11 +1,11 @@
-# Two entry points for a fresh machine: `make demo` (the main job) and `make test`.
-# Each creates .venv and installs the project into it when needed.
+# Entry points for a fresh machine: `make install` (setup only), `make demo` (the main job) and
+# `make test`. Each creates .venv and installs the project into it when needed.
 VENV   ?= .venv
 PYTHON ?= python3
 BIN    := $(VENV)/bin
 export MUJOCO_GL ?= egl
 
-.PHONY: demo render test lint bench sysdeps clean
+.PHONY: install demo render test lint bench sysdeps clean
 
 $(BIN)/.installed: pyproject.toml
 	@./scripts/ensure-system-deps.sh
@@ -13,6 +13,8 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	@touch $@
+
+install: $(BIN)/.installed
 
 demo: $(BIN)/.installed
 	$(BIN)/pw-ray bench --config configs/bench/mini.yaml --out runs/mini

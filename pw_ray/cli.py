@@ -13,6 +13,9 @@ from pathlib import Path
 from pw_ray.config import RenderConfig, RunConfig, validate
 from pw_ray.errors import PwRayError
 
+DESCRIPTION = "The pw-ray command (also python -m pw_ray): ParallelWorld benchmarks on a Ray pool of MuJoCo simulators."
+"""``pw-ray --help``'s text: plain words, since argparse prints the module docstring's markup as it is."""
+
 
 def _load_config(path: str | None) -> RunConfig:
     return RunConfig.from_yaml(path) if path else RunConfig()
@@ -101,6 +104,21 @@ def cmd_tasks_list(args: argparse.Namespace) -> int:
     print(f"{len(tasks):5d}  tasks in {len(counts)} subcategories of {len({b for b, _ in counts})} categories")
     for problem in tasks.errors:
         print(f"skipped: {problem}", file=sys.stderr)
+    return 0
+
+
+def cmd_tasks_check(args: argparse.Namespace) -> int:
+    """Check a task file: read every record and build its world as a run would; list every problem."""
+    from pw_ray.tasks.check import check_tasks
+
+    config = _load_config(args.config)
+    tasks, problems = check_tasks(args.source, config.world)
+    for problem in problems:
+        print(problem)
+    if problems:
+        print(f"{len(problems)} problems in {args.source} ({len(tasks)} records read)", file=sys.stderr)
+        return 1
+    print(f"{len(tasks)} records in {args.source}: every world builds")
     return 0
 
 
@@ -222,7 +240,7 @@ def _positive(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pw-ray", description=__doc__)
+    parser = argparse.ArgumentParser(prog="pw-ray", description=DESCRIPTION)
     parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -311,8 +329,18 @@ def build_parser() -> argparse.ArgumentParser:
     plist = providers_sub.add_parser("list", help=cmd_providers_list.__doc__)
     plist.set_defaults(func=cmd_providers_list)
 
-    tasks = sub.add_parser("tasks", help="list or export task records")
+    tasks = sub.add_parser("tasks", help="list, check or export task records")
     tasks_sub = tasks.add_subparsers(dest="tasks_command", required=True)
+    check_cmd = tasks_sub.add_parser(
+        "check",
+        help=cmd_tasks_check.__doc__,
+        description=cmd_tasks_check.__doc__,
+        epilog="Each problem names the file, the line, the record and the field. Exit status: 0 every record "
+        "is good, 1 some record has a problem.",
+    )
+    check_cmd.add_argument("source", help="a .jsonl/.json task file, a folder of them, or builtin:<tier>")
+    check_cmd.add_argument("--config", help="RunConfig YAML whose world settings to build with (camera, bounds)")
+    check_cmd.set_defaults(func=cmd_tasks_check)
     for name, func in (("list", cmd_tasks_list), ("export", cmd_tasks_export)):
         p = tasks_sub.add_parser(name, help=func.__doc__)
         p.add_argument(

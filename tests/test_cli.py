@@ -113,3 +113,19 @@ def test_a_second_bench_on_one_folder_fails_at_once(tmp_path: Path, capsys: pyte
         assert main(["bench", "--out", str(tmp_path), "--quiet"]) == 2
     assert f"in use by another pw-ray bench (pid {os.getpid()}" in capsys.readouterr().err
     assert not (tmp_path / "results.jsonl").exists() and not (tmp_path / "run.json").exists()
+
+
+def test_help_texts_are_plain_words_without_docstring_markup(capsys: pytest.CaptureFixture[str]) -> None:
+    import argparse
+
+    from pw_ray.cli import build_parser
+
+    def parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        return [parser, *(p for s in subs for child in s.choices.values() for p in parsers(child))]
+
+    every = parsers(build_parser())
+    assert len(every) > 10
+    for parser in every:
+        text = parser.format_help()
+        assert "``" not in text and ":class:" not in text and ":func:" not in text, parser.prog

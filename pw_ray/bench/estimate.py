@@ -29,6 +29,7 @@ from pathlib import Path
 
 from pw_ray.agents.backends import provider_for
 from pw_ray.config import ProviderConfig, RunConfig, SearchConfig, VariantConfig
+from pw_ray.errors import PwRayError, one_line
 from pw_ray.methods import Calls, method_named
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.vlm.messages import IMAGE_TOKENS
@@ -50,6 +51,8 @@ class Estimate:
     output_tokens: int = 0
     cost: float | None = 0.0
     """Dollars; ``None`` when a model has no price."""
+    models: bool = True
+    """Whether its agents call a model; offline ones send nothing, so images, tokens and cost read ``–``."""
 
 
 def _price(provider: ProviderConfig, model: str, calls: Calls) -> float | None:
@@ -70,13 +73,14 @@ def estimate(
 
     ``actions_of`` maps task ids to their executable actions at the start (``A``).
     """
-    out = {v.name: Estimate(v.name, v.method, v.agents or config.agents, 0) for v in config.bench.variants}
-    providers: dict[str, ProviderConfig | None] = {}
+    providers = {name: provider_for(name, config) for name in config.agent_backends()}
+    out = {}
+    for v in config.bench.variants:
+        agents = v.agents or config.agents
+        out[v.name] = Estimate(v.name, v.method, agents, 0, models=providers[agents] is not None)
     for variant, task in todo:
         est = out[variant.name]
         est.questions += 1
-        if est.agents not in providers:
-            providers[est.agents] = provider_for(est.agents, config)
         provider = providers[est.agents]
         max_images = provider.max_images_per_request if provider is not None else 16
         effective = config.model_copy(update={"search": searches[variant.name]})
@@ -93,21 +97,35 @@ def estimate(
     return list(out.values())
 
 
-def start_actions(config: RunConfig, tasks: Sequence[TaskRecord]) -> dict[str, int]:
-    """``A`` per task: executable actions at the start state of the first task of its subcategory."""
+def start_actions(config: RunConfig, tasks: Sequence[TaskRecord]) -> tuple[dict[str, int], dict[str, str]]:
+    """``A`` per task (executable actions at the start state of the first task of its subcategory
+    whose world builds), and why each task whose world does not build fails, by task id.
+
+    A run records such a task as a failed row and goes on; the estimate leaves it out the same way
+    rather than refusing the whole run."""
     from pw_ray.config import RenderConfig
     from pw_ray.world.simulator import Simulator
 
     world = config.world.model_copy(update={"render": RenderConfig(width=16, height=16)})  # only counting
     by_kind: dict[tuple[str, str], int] = {}
-    out = {}
+    out: dict[str, int] = {}
+    failing: dict[str, str] = {}
     for task in tasks:
         kind = (task.big_task, task.small_task)
-        if kind not in by_kind:
-            with Simulator.for_task(task, world) as sim:
-                by_kind[kind] = len(sim.actions(sim.reset().state))
+        try:
+            task.load_scene(world)  # what an actor does first: compiled once per scene
+            if kind not in by_kind:
+                with Simulator.for_task(task, world) as sim:
+                    by_kind[kind] = len(sim.actions(sim.reset().state))
+        except PwRayError as exc:
+            failing[task.id] = f"{type(exc).__name__}: {one_line(exc)}"
+            continue
         out[task.id] = by_kind[kind]
-    return out
+    return out, failing
+
+
+def _dollars(cost: float | None) -> str:
+    return "unknown" if cost is None else f"${cost:.2f}"
 
 
 def table(estimates: Sequence[Estimate]) -> str:
@@ -120,10 +138,7 @@ def table(estimates: Sequence[Estimate]) -> str:
             e.agents,
             str(e.questions),
             str(e.calls),
-            str(e.images),
-            str(e.input_tokens),
-            str(e.output_tokens),
-            "unknown" if e.cost is None else f"${e.cost:.2f}",
+            *((str(e.images), str(e.input_tokens), str(e.output_tokens), _dollars(e.cost)) if e.models else ("–",) * 4),
         )
         for e in estimates
     ]
@@ -145,12 +160,21 @@ def dry_run(config: RunConfig, out: Path) -> str:
     plan, _ = plan_bench(config, RunFolder(out), tasks)
     searches = {v.name: variant_search(config, v) for v in bench.variants}
     todo_tasks = list({t.id: t for _, t in plan.todo}.values())
-    estimates = estimate(config, plan.todo, searches, start_actions(config, todo_tasks))
+    actions_of, failing = start_actions(config, todo_tasks)
+    todo = [(v, t) for v, t in plan.todo if t.id not in failing]
+    estimates = estimate(config, todo, searches, actions_of)
     lines = [
         f"Dry run: nothing is run or written. {len(tasks)} tasks x {len(bench.variants)} variants into {out}:",
         f"  {plan.kept} rows kept, {len(plan.stale)} rerun, {len(plan.failed)} failed to retry, {plan.new} new.",
     ]
     lines += [f"  rerun because {reason}" for reason in plan.reasons]
+    if failing:
+        rows = len(plan.todo) - len(todo)
+        lines += [
+            f"  {len(failing)} tasks ({rows} rows) would be failed rows: their world does not build. A run records "
+            "them and goes on; the next run retries them. `pw-ray tasks check FILE` lists every problem.",
+            *(f"    {task_id}: {why}" for task_id, why in failing.items()),
+        ]
     lines += [
         "",
         "Upper bound if every question runs to its step budget (formula: docs/operations.md, Dry runs):",

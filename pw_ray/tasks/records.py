@@ -93,6 +93,8 @@ class TaskRecord(BaseModel):
     """Free-form metadata (ESI ``metadata_json``); ``metadata.mujoco`` builds the world."""
     source: str = Field(default="", exclude=True)
     """File the record came from (not serialized); relative paths resolve against it."""
+    where: str = Field(default="", exclude=True)
+    """Where it was read, file and line (``tasks.jsonl:3``), for messages (not serialized)."""
 
     @field_validator("id", mode="before")
     @classmethod
@@ -128,7 +130,7 @@ class TaskRecord(BaseModel):
         if isinstance(data.get("answer"), str) and data["answer"][:1] in "[{":
             data["answer"] = _maybe_json(data["answer"], where, rid, "answer")
         try:
-            record = cls.model_validate({**data, "source": str(source)})
+            record = cls.model_validate({**data, "source": str(source), "where": where})
         except ValidationError as exc:
             problems = "; ".join(_describe(err) for err in exc.errors())
             raise TaskError(f"{where}: record {rid}: {problems}") from exc
@@ -155,7 +157,7 @@ class TaskRecord(BaseModel):
             return MujocoSpec.model_validate(raw)
         except ValidationError as exc:
             problems = "; ".join(_describe(err, prefix="metadata.mujoco.") for err in exc.errors())
-            raise TaskError(f"{self.source or '<record>'}: record {self.id}: {problems}") from exc
+            raise TaskError(f"{self.where or self.source or '<record>'}: record {self.id}: {problems}") from exc
 
     @property
     def targets(self) -> tuple[str, ...]:

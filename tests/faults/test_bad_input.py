@@ -112,12 +112,12 @@ LOAD_TASKS: list[tuple[str, Callable[[Path], object], str]] = [
     (
         "unknown action kind",
         lambda d: _records(d, "fly", _mujoco(actions=["camera", "fly"])),
-        r"fly\.jsonl: record r1: field 'metadata\.mujoco\.actions': unknown action kind 'fly'",
+        r"fly\.jsonl:1: record r1: field 'metadata\.mujoco\.actions': unknown action kind 'fly'",
     ),
     (
         "actions a string",
         lambda d: _records(d, "acts", _mujoco(actions="camera")),
-        r"acts\.jsonl: record r1: .*actions",
+        r"acts\.jsonl:1: record r1: .*actions",
     ),
     (
         "object name",
