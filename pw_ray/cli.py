@@ -178,6 +178,8 @@ def _bench_options(config: RunConfig, args: argparse.Namespace) -> RunConfig:
         config = overrides.select_variants(config, args.variants)
     if args.limit is not None:
         config = overrides.set_limit(config, args.limit)
+    if args.trace is not None:
+        config = overrides.apply_sets(config, [f"bench.trace={args.trace}"])
     return config
 
 
@@ -269,6 +271,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", required=True, help="results folder; rerun the same command to resume and retry failed rows"
     )
     bench.add_argument("--quiet", action="store_true", help="no progress display")
+    bench.add_argument(
+        "--trace",
+        choices=("none", "route", "full"),
+        help="what each row keeps for the report (same as --set bench.trace=...): none; route, the default: "
+        "tree, route images, candidate thumbnails; full: candidate images at the render size",
+    )
     bench.add_argument("--limit", type=int, metavar="N", help="at most N tasks per suite (same as --set bench.limit=N)")
     bench.add_argument(
         "--variants", action="append", metavar="A,B", help="run only these variants of the config (by name)"

@@ -400,9 +400,30 @@ class BenchConfig(_Section):
     """Seconds between plain progress lines (for log files and ``ray job logs``)."""
     skip_bad: bool = False
     """Leave out bad task records (listed in the log) instead of stopping."""
-    traces: bool = True
-    """Write a trace per (variant, question): tree, route, checkpoints, and the images that
-    ``search.route_images`` and ``search.thumbnails`` keep."""
+    trace: Literal["none", "route", "full"] = "route"
+    """What each (variant, question) keeps beside its row (``--trace``): ``none`` nothing (the
+    report has its tables and verdicts, the question pages no tree or images); ``route`` what the
+    report shows: the tree, route, checkpoints, the route's images and a JPEG thumbnail of every
+    candidate (``search.thumbnails``, 96 pixels unless set); ``full`` the same with every
+    candidate's image at the render size. Images are stored once per question; sizes per row
+    are in docs/report.md."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _traces_flag(cls, data: Any) -> Any:
+        """``traces: true/false`` of older configs reads as ``trace: route/none``, with a warning."""
+        if not isinstance(data, dict) or "traces" not in data:
+            return data
+        if "trace" in data:
+            raise ValueError("bench.traces is the old form of bench.trace: set only bench.trace")
+        warnings.warn(
+            f"{_SOURCE.get() or '<config>'}: bench.traces is deprecated, use bench.trace: route or none",
+            FutureWarning,
+            stacklevel=2,
+        )
+        flag = data["traces"]
+        rest = {k: v for k, v in data.items() if k != "traces"}
+        return {**rest, "trace": ("route" if flag else "none") if isinstance(flag, bool) else flag}
 
     @field_validator("variants")
     @classmethod

@@ -158,3 +158,20 @@ def test_bench_traces_keep_images_unless_the_config_says_otherwise() -> None:
     assert kept({"route_images": False, "thumbnails": 32}) == (False, 0)  # thumbnails only with images
     assert kept({"route_images": True, "thumbnails": 0}) == (True, 0)
     assert RunConfig().search.route_images is False  # the Python API keeps nothing unless asked
+
+
+def test_the_trace_level_decides_what_the_search_keeps_for_the_trace() -> None:
+    from pw_ray.bench.runner import variant_search
+
+    def kept(bench: dict[str, object], search: dict[str, object] | None = None) -> tuple[bool, int]:
+        cfg = RunConfig.from_dict({"bench": bench, "search": search or {}, "world": {"render": {"width": 400}}})
+        s = variant_search(cfg, cfg.bench.variants[0])
+        return s.route_images, s.thumbnails
+
+    assert RunConfig().bench.trace == "route" and kept({}) == (True, 96)
+    assert kept({"trace": "none"}) == kept({"trace": "none"}, {"thumbnails": 32}) == (False, 0)
+    assert kept({"trace": "full"}) == (True, 400)  # every candidate at the render size
+    with pytest.warns(FutureWarning, match=r"bench\.traces is deprecated, use bench\.trace"):
+        assert RunConfig.from_dict({"bench": {"traces": False}}).bench.trace == "none"
+    with pytest.raises(ConfigError, match="set only bench.trace"):
+        RunConfig.from_dict({"bench": {"traces": True, "trace": "full"}})

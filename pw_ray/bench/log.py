@@ -3,15 +3,18 @@
 The folder's *log* is what :class:`RunFolder` owns: ``run.json`` (:class:`RunMeta`),
 ``results.jsonl`` (the latest :class:`Row` per (variant, question)), ``failures.jsonl`` (every
 failed attempt), ``superseded.jsonl`` (rows whose identity changed), ``traces/`` (a
-:class:`Trace` and its images per row) and ``bench.lock``. Nothing else in pw_ray writes these
-(a test checks). ``pw-ray report``'s outputs (``summary.md``, ``summary.json``, ``results.csv``,
+:class:`Trace` per row, and ``traces/images/``: each question's images, once) and
+``bench.lock``. ``pw-ray report``'s outputs (``summary.md``, ``summary.json``, ``results.csv``,
 ``report/``) are not the log: they are derived from it and rewritten whole by each report.
+Nothing else in pw_ray writes either (a test checks).
 
 Durability: a row is appended whole (one write on an ``O_APPEND`` descriptor, then fsync), so a
 kill leaves at most a partial last line, which the next run cuts off. Every rewrite (``run.json``,
 a trace, taking rows out of ``results.jsonl``) goes through a temporary file, fsync, an atomic
 rename and an fsync of the folder. One process writes a folder at a time: writes need the lock
 (:meth:`RunFolder.locked`), an exclusive ``flock`` that the kernel releases when its holder dies.
+The report's outputs are written here as well (:meth:`RunFolder.write_outputs`, no lock needed),
+so that this module is the only writer of the folder.
 
 Folders of older pw_ray releases load: fields added since then take the defaults below, and a
 row read from an old folder is written back with the fields it had. A folder of a newer log
@@ -23,10 +26,12 @@ from __future__ import annotations
 import contextlib
 import datetime as dt
 import fcntl
+import gzip
 import hashlib
 import json
 import os
 import re
+import shutil
 from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -41,10 +46,17 @@ SUPERSEDED = "superseded.jsonl"
 RUN_META = "run.json"
 TRACES = "traces"
 TRACE = "trace.json"
+TRACE_GZ = "trace.json.gz"
 LOCK = "bench.lock"
+IMAGES = "images"
+"""``traces/images/<question>/<sha256>.jpg``: every image of a question's traces, stored once."""
 
-LOG_NAMES = (RUN_META, RESULTS, FAILURES, SUPERSEDED, TRACES, TRACE, LOCK)
+LOG_NAMES = (RUN_META, RESULTS, FAILURES, SUPERSEDED, TRACES, TRACE, TRACE_GZ, LOCK)
 """Every name of the log; no module but this one writes a file by these names."""
+
+REPORT = "report"
+OUTPUT_NAMES = ("summary.md", "summary.json", "results.csv", REPORT)
+"""What ``pw-ray report`` derives from the log (:meth:`RunFolder.write_outputs`); written here too."""
 
 LOG_FORMAT = 1
 """The layout this module writes and reads: 1 is every folder written by pw_ray 0.1 (rows
@@ -149,7 +161,8 @@ class Trace(BaseModel):
     """``traces/<variant>/<task>/trace.json``: the search's record of one row, for the report.
 
     ``result`` is :meth:`~pw_ray.search.result.SolveResult.to_dict`; the image fields name files
-    in the trace's folder.
+    relative to the trace's folder: ``../../images/<question>/<hash>.jpg``, shared by every
+    variant of the question (folders of pw_ray 0.1 name files in the trace's folder itself).
     """
 
     model_config = ConfigDict(extra="allow")
@@ -220,6 +233,9 @@ def safe_name(text: str) -> str:
     slug = re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("._")[:60] or "x"
     return f"{slug}-{hashlib.sha256(text.encode()).hexdigest()[:10]}"
 
+
+#: A trace larger than this (bytes of JSON) is written gzipped, as ``trace.json.gz``.
+GZIP_OVER = 32 * 1024
 
 #: The first bytes of every JPEG file (its SOI marker).
 JPEG_MAGIC = b"\xff\xd8"
@@ -383,31 +399,85 @@ class RunFolder:
         route_images: Sequence[bytes],
         thumbnails: Mapping[int, bytes],
     ) -> None:
-        """Write a row's trace: its images, then ``trace.json`` (atomically, last: it names them).
+        """Write a row's trace: its images, then the trace (atomically, last: it names them).
 
-        Images are written as the actors encoded them (JPEG, or PNG where the provider asked for
-        it) and are not fsynced: a crash may lose one, which the report then leaves out.
+        Images are stored once per question by the hash of their bytes (a start view or a
+        candidate that several variants or steps render is one file), as the actors encoded them
+        (JPEG, or PNG where the provider asked for it). They are not fsynced: a crash may lose
+        one, which the report then leaves out, and a file of the wrong size is written again.
+        The trace is gzipped above :data:`GZIP_OVER` bytes.
         """
         self._writing()
         folder = self.trace_dir(variant, task.id)
         folder.mkdir(parents=True, exist_ok=True)
-        names = []
-        for depth, data in enumerate(route_images):
-            names.append(f"route_{depth:02d}.{'jpg' if data.startswith(JPEG_MAGIC) else 'png'}")
-            (folder / names[-1]).write_bytes(data)
-        thumbs = {}
-        for node_id, jpeg in thumbnails.items():
-            thumbs[str(node_id)] = f"thumb_{node_id:04d}.jpg"
-            (folder / thumbs[str(node_id)]).write_bytes(jpeg)
+        store = self.root / TRACES / IMAGES / safe_name(task.id)
+        names = [self._store_image(store, folder, data) for data in route_images]
+        thumbs = {str(node_id): self._store_image(store, folder, jpeg) for node_id, jpeg in thumbnails.items()}
         trace = Trace(variant=variant, task=task, result=dict(result), route_images=names, thumbnails=thumbs)
-        _replace(folder / TRACE, json.dumps(trace.model_dump(mode="json")).encode())
+        data = json.dumps(trace.model_dump(mode="json"), separators=(",", ":")).encode()
+        if len(data) > GZIP_OVER:
+            _replace(folder / TRACE_GZ, gzip.compress(data, mtime=0))
+            (folder / TRACE).unlink(missing_ok=True)  # a rerun's smaller trace must not be shadowed
+        else:
+            _replace(folder / TRACE, data)
+            (folder / TRACE_GZ).unlink(missing_ok=True)
+
+    @staticmethod
+    def _store_image(store: Path, trace_folder: Path, data: bytes) -> str:
+        path = store / f"{hashlib.sha256(data).hexdigest()[:24]}.{'jpg' if data.startswith(JPEG_MAGIC) else 'png'}"
+        if not (path.is_file() and path.stat().st_size == len(data)):
+            store.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(path.name + ".tmp")
+            tmp.write_bytes(data)
+            os.replace(tmp, path)  # a reader never sees half an image under its hash
+        return os.path.relpath(path, trace_folder)
+
+    def trace_file(self, trace_folder: Path, name: str) -> Path | None:
+        """The file an image name of a trace in ``trace_folder`` points to, or ``None`` when it is
+        missing or would lie outside ``traces/`` (a name never leads elsewhere)."""
+        traces = (self.root / TRACES).resolve()
+        path = (trace_folder / name).resolve()
+        return path if path.is_relative_to(traces) and path.is_file() else None
+
+    # -- the report's outputs --------------------------------------------------------------------
+
+    def write_outputs(self, files: Mapping[str, bytes]) -> None:
+        """Replace the report's outputs with ``files`` (paths relative to the folder, under one of
+        :data:`OUTPUT_NAMES`). ``report/`` is built beside the old one and swapped in whole, so a
+        reader never sees half a report, nor a page of a question no longer in the results.
+        Needs no lock: the outputs are derived, and a report may be written while a bench runs."""
+        report = [(rel, data) for rel, data in files.items() if rel.split("/")[0] == REPORT]
+        for rel in files:
+            parts = rel.split("/")
+            if parts[0] not in OUTPUT_NAMES or ".." in parts or (parts[0] != REPORT and len(parts) > 1):
+                raise BenchError(f"{self.root}: {rel!r} is not an output of the report")
+        for rel, data in files.items():
+            if rel.split("/")[0] != REPORT:
+                _replace(self.root / rel, data)
+        if not report:
+            return
+        staging = self.root / f"{REPORT}.tmp-{os.getpid()}"
+        if staging.exists():
+            shutil.rmtree(staging)
+        for rel, data in report:
+            path = staging / rel.split("/", 1)[1]
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(data)
+        old = self.root / f"{REPORT}.old-{os.getpid()}"
+        if (self.root / REPORT).exists():
+            os.replace(self.root / REPORT, old)
+        os.replace(staging, self.root / REPORT)
+        if old.exists():
+            shutil.rmtree(old)
 
     def traces(self) -> Iterator[tuple[Path, Trace]]:
         """Every trace with its folder; a trace that is not one (of a foreign or broken writer) is skipped."""
-        for path in sorted((self.root / TRACES).glob(f"*/*/{TRACE}")):
+        paths = [*(self.root / TRACES).glob(f"*/*/{TRACE}"), *(self.root / TRACES).glob(f"*/*/{TRACE_GZ}")]
+        for path in sorted(paths):
             try:
-                yield path.parent, Trace.model_validate_json(path.read_bytes())
-            except ValidationError:
+                data = path.read_bytes()
+                yield path.parent, Trace.model_validate_json(gzip.decompress(data) if path.name == TRACE_GZ else data)
+            except (ValidationError, OSError, EOFError):  # gzip's errors for a broken file
                 continue
 
 

@@ -38,10 +38,12 @@ BENCH_THUMBNAILS = 96
 
 
 def variant_search(config: RunConfig, variant: VariantConfig) -> SearchConfig:
-    """The variant's search settings: ``config.search`` with its fixed K, and what its traces keep."""
-    search, given = config.search, config.search.model_fields_set
-    images = search.route_images if "route_images" in given else True
-    thumbnails = (search.thumbnails if "thumbnails" in given else BENCH_THUMBNAILS) if images else 0
+    """The variant's search settings: ``config.search`` with its fixed K, and what its traces keep
+    (``bench.trace``: no images for ``none``, candidates at the render size for ``full``)."""
+    search, given, level = config.search, config.search.model_fields_set, config.bench.trace
+    images = (search.route_images if "route_images" in given else True) and level != "none"
+    size = max(config.world.render.width, config.world.render.height) if level == "full" else BENCH_THUMBNAILS
+    thumbnails = (search.thumbnails if "thumbnails" in given else size) if images else 0
     search = search.model_copy(update={"route_images": images, "thumbnails": thumbnails})
     if variant.fixed_k is not None:
         search = search.model_copy(update={"schedule": ScheduleConfig(kind="fixed", fixed_k=variant.fixed_k)})
@@ -254,7 +256,7 @@ def _run_locked(
                     result = await pw.solve_async(
                         task, variant.method, searches[variant.name], variant.agents, progress=reached
                     )
-                    if bench.traces:
+                    if bench.trace != "none":
                         _write_trace(folder, variant, task, result)
                     row = row_of(variant, task, result, agents)
                 except Exception as exc:  # one question's failure is its own row, not the run's end

@@ -243,3 +243,39 @@ def synthetic_run(out: Path) -> Path:
         row("K=2", "a3", True),
     ]
     return write_run(out, rows, [pw_trace("ParallelWorld", "a1")])
+
+
+BIG_VARIANTS = (
+    ("Passive", "passive", "-"),
+    ("Active", "active", "-"),
+    ("ParallelWorld", "parallelworld", "schedule"),
+    ("K=2", "parallelworld", "K=2"),
+    ("K=3", "parallelworld", "K=3"),
+    ("K=4", "parallelworld", "K=4"),
+    ("K=5", "parallelworld", "K=5"),
+)
+
+
+def big_run(out: Path, rows: int) -> Path:
+    """A run folder of ``rows`` synthetic rows (seven variants, 24 subcategories, no traces): the
+    size of a full benchmark, for the report's scale. Every 97th row failed, every 11th forced."""
+    out.mkdir(parents=True, exist_ok=True)
+    lines = []
+    for i in range(rows):
+        q, v = divmod(i, len(BIG_VARIANTS))
+        variant, method, width = BIG_VARIANTS[v]
+        fields = {
+            "variant": variant,
+            "method": method,
+            "width": width,
+            "task_id": f"q{q:05d}",
+            "category": f"Category {q % 6}",
+            "subcategory": f"Subcategory {q % 24}",
+            "forced": i % 11 == 0,
+            "wall_s": 1.0 + i % 7,
+        }
+        made = failed_row("Passive", "a") if i % 97 == 0 else row("Passive", "a", (q + v) % 3 != 0)
+        lines.append(json.dumps({**made, **fields}))
+    (out / "results.jsonl").write_text("\n".join(lines) + "\n")
+    (out / "run.json").write_text(json.dumps({"pw_ray": "0.1.0", "config": {}}))
+    return out

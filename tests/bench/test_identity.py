@@ -32,7 +32,7 @@ def test_only_settings_that_change_results_are_identity() -> None:
             "concurrency=9",
             "bench.limit=2",
             "bench.progress=off",
-            "bench.traces=false",
+            "bench.trace=none",
             "pool.actors=7",
             "pool.call_timeout_s=5",
             "search.speculate=false",
@@ -112,7 +112,7 @@ def test_a_resume_keeps_what_still_holds_and_reruns_only_what_changed(tmp_path: 
     first = run_bench(set_limit(config, 1), out, progress=False)  # the documented smoke run first
     assert first.ran == 2
     # a wider run with other speed settings reuses the paid rows
-    second = run_bench(apply_sets(config, ["concurrency=1", "bench.traces=false"]), out, progress=False)
+    second = run_bench(apply_sets(config, ["concurrency=1", "bench.trace=none"]), out, progress=False)
     assert (second.skipped, second.ran, second.rerun) == (2, 2, 0)
     rows = {(r["variant"], r["task_id"]): r for r in read_rows(out / "results.jsonl")}
     # change one result setting and the MJCF file of the second task

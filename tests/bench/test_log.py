@@ -22,11 +22,13 @@ from pw_ray.agents.vlm import Ledger
 from pw_ray.bench import COLUMNS, load_results
 from pw_ray.bench.log import (
     FAILURES,
+    GZIP_OVER,
     LOG_FORMAT,
     RESULTS,
     RUN_META,
     SUPERSEDED,
     TRACE,
+    TRACE_GZ,
     Row,
     RowError,
     RunFolder,
@@ -119,6 +121,58 @@ def test_a_0_1_0_folder_reports(old_run: Path, capsys: pytest.CaptureFixture[str
     assert rows[1]["error_type"] == "MJCFError"
     assert main(["report", str(old_run)]) == 0
     assert "Passive" in capsys.readouterr().out and (old_run / "report" / "index.html").is_file()
+    # its images stay where 0.1.0 wrote them, in the trace folders, and the pages show them there
+    (page,) = [p for p in (old_run / "report" / "q").glob("*.html") if "occlusion-000" in p.name]
+    srcs = re.findall(r"<img src='([^']+)'", page.read_text())
+    assert len(srcs) == 3 + 26 + 1 + 1  # K=2: route, thumbnails and a duplicate showing its twin; Passive: start
+    assert all(
+        (page.parent / s).resolve().is_file() and "/traces/" in (page.parent / s).resolve().as_posix() for s in srcs
+    )
+
+
+def test_images_are_stored_once_per_question_by_their_hash(tmp_path: Path) -> None:
+    start, other = b"\xff\xd8start", b"\xff\xd8other"
+    folder = RunFolder(tmp_path)
+    with folder.locked():
+        folder.write_trace("A", TraceTask(id="q 1"), {}, [start, other], {0: start, 1: other})
+        folder.write_trace("B", TraceTask(id="q 1"), {}, [start], {0: start})
+        folder.write_trace("A", TraceTask(id="q2"), {}, [start], {})
+    stored = sorted((tmp_path / "traces" / "images").rglob("*"))
+    files = [p for p in stored if p.is_file()]
+    assert len(files) == 3  # q 1: start and other, shared by A and B; q2: its own start
+    traces = {(t.variant, t.task.id): (path, t) for path, t in folder.traces()}
+    path, a = traces[("A", "q 1")]
+    assert a.thumbnails["0"] == a.route_images[0] and (path / a.route_images[1]).read_bytes() == other
+    assert folder.trace_file(path, a.route_images[0]) == (path / a.route_images[0]).resolve()
+    assert folder.trace_file(path, "../../../run.json") is None  # nothing outside traces/
+
+
+def test_a_large_trace_is_gzipped_and_reads_the_same(tmp_path: Path) -> None:
+    folder = RunFolder(tmp_path)
+    big = {"reasoning": "x" * (GZIP_OVER + 1)}
+    with folder.locked():
+        folder.write_trace("A", TraceTask(id="t1"), big, [], {})
+        folder.write_trace("A", TraceTask(id="t2"), {"reasoning": "short"}, [], {})
+    assert (folder.trace_dir("A", "t1") / TRACE_GZ).stat().st_size < GZIP_OVER / 10
+    assert not (folder.trace_dir("A", "t1") / TRACE).exists() and (folder.trace_dir("A", "t2") / TRACE).is_file()
+    assert {t.task.id: t.result for _, t in folder.traces()} == {"t1": big, "t2": {"reasoning": "short"}}
+    with folder.locked():  # a rerun whose trace is small again leaves no stale gzipped one behind
+        folder.write_trace("A", TraceTask(id="t1"), {"reasoning": "short"}, [], {})
+    assert [t.result for _, t in folder.traces() if t.task.id == "t1"] == [{"reasoning": "short"}]
+
+
+def test_the_report_outputs_are_written_through_the_folder_and_nothing_else(tmp_path: Path) -> None:
+    folder = RunFolder(tmp_path)
+    folder.write_outputs({"summary.md": b"# one", "report/index.html": b"a", "report/q/x.html": b"b"})
+    folder.write_outputs({"summary.md": b"# two", "report/index.html": b"c"})
+    assert (tmp_path / "summary.md").read_bytes() == b"# two"
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*") if p.is_file()) == [
+        "report/index.html",
+        "summary.md",
+    ]  # the old report is replaced whole: no stale page, no staging folder left
+    for bad in ("results.jsonl", "report/../run.json", "summary.md/x", "traces/images/a.jpg"):
+        with pytest.raises(BenchError, match="is not an output of the report"):
+            folder.write_outputs({bad: b""})
 
 
 def test_a_run_json_of_the_first_release_is_carried_on(tmp_path: Path) -> None:

@@ -1,15 +1,15 @@
 """Only ``pw_ray/bench/log.py`` writes the results folder: a static scan of ``pw_ray/``.
 
 What counts as the results folder is its log, ``log.LOG_NAMES`` (run.json, results.jsonl,
-failures.jsonl, superseded.jsonl, traces/, trace.json, bench.lock). The report's outputs
-(summary.md, summary.json, results.csv, report/) are not: ``bench/report/__init__.py`` writes them.
+failures.jsonl, superseded.jsonl, traces/, trace.json[.gz], bench.lock), and the report's
+outputs, ``log.OUTPUT_NAMES`` (summary.md, summary.json, results.csv, report/), which the report
+builds in memory and hands to ``RunFolder.write_outputs``.
 
 Two rules. Anywhere in pw_ray/ but log.py, no file write (``open`` for writing, ``write_text``,
 ``write_bytes``, ``os.replace``, ``os.open`` with write flags, ``shutil`` copies and removals, ...)
 targets a *log path*: an expression built from a log name (as text), from anything imported
 from ``pw_ray.bench.log`` (``RESULTS``, ``RunFolder(out).root``, ``folder.trace_dir(...)``), or
-from a local name assigned such a path. And inside pw_ray/bench/, only log.py and the report
-write files at all, so a helper that takes the path as a parameter (as ``append_row(path)``
+from a local name assigned such a path. And inside pw_ray/bench/, only log.py writes files at all, so a helper that takes the path as a parameter (as ``append_row(path)``
 did) cannot hide a write there. The scan is static: it is a guard against the easy mistake, not a proof.
 """
 
@@ -19,12 +19,13 @@ import ast
 from collections.abc import Iterator
 from pathlib import Path
 
-from pw_ray.bench.log import LOG_NAMES
+from pw_ray.bench.log import LOG_NAMES, OUTPUT_NAMES
 
 PACKAGE = Path(__file__).resolve().parents[2] / "pw_ray"
 OWNER = "bench/log.py"
-#: The only other modules of pw_ray/bench/ that write files, and what they write.
-BENCH_WRITERS = {"bench/report/__init__.py": "the report's outputs: summary.*, results.csv, report/"}
+#: The only other modules of pw_ray/bench/ that write files, and what they write: none, the
+#: report's outputs go through RunFolder.write_outputs too.
+BENCH_WRITERS: dict[str, str] = {}
 
 PATH_METHODS = {"trace_dir", "traces", "joinpath", "with_name", "with_suffix", "with_stem", "resolve", "absolute"}
 PATH_FUNCS = {"Path", "PurePath", "join", "fspath", "str"}
@@ -35,8 +36,8 @@ WRITE_FLAGS = {"O_WRONLY", "O_RDWR", "O_APPEND", "O_CREAT", "O_TRUNC"}
 
 
 def _is_log_name(name: str) -> bool:
-    """A log name, or the temporary file of one (``results.jsonl.tmp``)."""
-    return any(name == log or name.startswith(log + ".") for log in LOG_NAMES)
+    """A name of the folder (the log's or the report's), or the temporary file of one (``results.jsonl.tmp``)."""
+    return any(name == log or name.startswith(log + ".") for log in (*LOG_NAMES, *OUTPUT_NAMES))
 
 
 def _mode_writes(mode: ast.expr | None) -> bool:
@@ -183,7 +184,7 @@ def violations(module: str, source: str) -> list[str]:
         if to_log:
             out.append(f"pw_ray/{module}:{line}: {call} writes the results folder: go through bench/log.py")
         elif module.startswith("bench/") and module not in BENCH_WRITERS:
-            out.append(f"pw_ray/{module}:{line}: {call}: in bench/ only log.py and the report write files")
+            out.append(f"pw_ray/{module}:{line}: {call}: in bench/ only log.py writes files")
     return out
 
 
@@ -219,4 +220,4 @@ def test_the_scan_sees_the_ways_a_results_file_gets_written() -> None:
         "    for path, trace in folder.traces():\n        shutil.copyfile(path / 'a.png', run_dir / 'report' / 'a.png')\n"
         "    return text.replace('|', '/')"
     )
-    assert violations("bench/report/__init__.py", outputs) == []
+    assert len(violations("bench/report/__init__.py", outputs)) == 3  # summary.md, report/<q>, report/a.png

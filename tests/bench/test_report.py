@@ -14,6 +14,7 @@ import pytest
 
 from pw_ray import RunConfig
 from pw_ray.bench import COLUMNS, BenchError, load_results, run_bench, summarize, to_csv, write_report
+from pw_ray.bench.log import RunFolder
 from pw_ray.bench.report.stats import sign_test, wilson
 from pw_ray.cli import main
 
@@ -193,9 +194,9 @@ def test_csv_from_the_command_line(tmp_path: Path, capsys: pytest.CaptureFixture
 # -- the HTML ------------------------------------------------------------------------------------
 
 
-def _inside(report: Path, page: Path, src: str) -> bool:
+def _inside(folder: Path, page: Path, src: str) -> bool:
     target = (page.parent / src).resolve()
-    return target.is_relative_to(report.resolve()) and target.is_file()
+    return target.is_relative_to(folder.resolve()) and target.is_file()
 
 
 def test_index_has_rendered_tables_plots_and_failed_rows(tmp_path: Path) -> None:
@@ -251,9 +252,12 @@ def test_question_page_compares_methods_and_draws_the_tree(tmp_path: Path) -> No
     cards = [a for a in page.find("div") if "cand" in a.get("class", "")]
     assert len(cards) == 6
     thumbs = [i["src"] for i in page.find("img") if "thumb_" in i["src"]]
-    assert len(thumbs) == 6 and all(_inside(report, path, s) for s in thumbs)
+    # shown where the trace keeps them, not copied into the report
+    traces = report.parent / "traces"
+    assert len(thumbs) == 6 and all(_inside(traces, path, s) for s in thumbs)
     routes = [i["src"] for i in page.find("img") if "route_" in i["src"]]
-    assert len(routes) == 3 and all(_inside(report, path, s) for s in routes)
+    assert len(routes) == 3 and all(_inside(traces, path, s) for s in routes)
+    assert not [p for p in report.rglob("*") if p.suffix in (".jpg", ".png")]
     assert "move_forward → pick_up pencil" in text and "stop reason:</b> confident" in text
     assert any(i.endswith("-steps") for i in page.ids()) and any(i.endswith("-checkpoints") for i in page.ids())
     failed_page = Page(
@@ -301,7 +305,7 @@ def test_a_real_run_reports_the_tree_thumbnails_and_every_method(tmp_path: Path)
     (page_path,) = (report / "q").glob("*.html")
     text = page_path.read_text()
     page = Page(text)
-    traces = [json.loads(p.read_text()) for p in sorted((out / "traces").glob("*/*/trace.json"))]
+    traces = [t.model_dump() for _, t in RunFolder(out).traces()]
     trees = [t for t in traces if t["result"]["nodes"]]
     assert len(page.find("svg", "tree")) == len(trees) == 2  # ParallelWorld and K=2
     assert len(page.find("g", "node")) == sum(len(t["result"]["nodes"]) for t in trees)
@@ -309,8 +313,12 @@ def test_a_real_run_reports_the_tree_thumbnails_and_every_method(tmp_path: Path)
     for trace in trees:
         rendered = [n for n in trace["result"]["nodes"] if n["pruned"] is None]
         assert len(rendered) > 1 and set(trace["thumbnails"]) == {str(n["id"]) for n in rendered}
-    for src in (i["src"] for i in page.find("img")):
-        assert _inside(report, page_path, src), src
+    images = [i["src"] for i in page.find("img")]
+    for src in images:
+        assert _inside(out / "traces" / "images", page_path, src), src
+    # each image is stored once per question: the variants' start views are one file
+    stored = list((out / "traces" / "images").rglob("*.jpg"))
+    assert len(stored) == len({p.read_bytes() for p in stored}) == len(set(images)) < len(images)
     compare = text.split("id='compare'")[1].split("</table>")[0]
     assert all(v in compare for v in ("Passive", "Active", "ParallelWorld", "K=2"))
     rows = load_results(out)

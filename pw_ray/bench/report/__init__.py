@@ -3,22 +3,24 @@
 Modules: ``data`` (rows as flat dicts, CSV), ``stats`` (Wilson intervals, exact paired tests),
 ``tables`` (the summary), ``markdown`` (summary.md), ``plots`` (SVG), ``treesvg`` (the search
 tree) and ``pages`` (HTML). The run folder is read through :class:`~pw_ray.bench.log.RunFolder`;
-what this module writes (:class:`ReportPaths` and ``report/``) is output, never the log.
+what it builds (:class:`ReportPaths` and ``report/``) is output, never the log, and is written
+through :meth:`~pw_ray.bench.log.RunFolder.write_outputs` too.
 """
 
 from __future__ import annotations
 
 import json
-import posixpath
-import shutil
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pw_ray.bench.log import RunFolder, Trace
+from pw_ray.bench.log import RunFolder
+from pw_ray.bench.report.browse import browse_body, index_data
 from pw_ray.bench.report.data import COLUMNS, load_results, normalize, to_csv
 from pw_ray.bench.report.markdown import to_markdown
-from pw_ray.bench.report.pages import index_page, question_page, slug
+from pw_ray.bench.report.pages import index_page, page, question_page, slug
 from pw_ray.bench.report.plots import accuracy_vs_time
 from pw_ray.bench.report.tables import summarize
 
@@ -39,23 +41,22 @@ class ReportPaths:
 def write_report(run_dir: str | Path) -> ReportPaths:
     """Write summary.md, summary.json, results.csv and report/ (index.html, plots/, a page per question).
 
-    The report folder stands on its own: the images it shows are copied into it.
+    The pages show the trace images where they lie in ``traces/`` (relative links, nothing is
+    copied): serve or copy the run folder with its report.
     """
     run_dir = Path(run_dir)
     folder = RunFolder(run_dir)
     rows = [normalize(r.data()) for r in folder.rows()]
     summary = summarize(rows)
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
-    (run_dir / "summary.md").write_text(to_markdown(summary), encoding="utf-8")
-    (run_dir / "results.csv").write_text(to_csv(load_results(run_dir)), encoding="utf-8")
+    files: dict[str, bytes] = {
+        "summary.json": json.dumps(summary, indent=2).encode(),
+        "summary.md": to_markdown(summary).encode(),
+        "results.csv": to_csv(load_results(run_dir)).encode(),
+    }
     report = run_dir / "report"
-    if report.exists():
-        shutil.rmtree(report)  # a page of a question no longer in the results must not linger
-    (report / "q").mkdir(parents=True)
-    (report / "plots").mkdir()
     plots = accuracy_vs_time(rows)
     for name, svg in plots.items():
-        (report / "plots" / name).write_bytes(svg)
+        files[f"report/plots/{name}"] = svg
 
     variants = list(dict.fromkeys(r["variant"] for r in rows))
     rows_by_key = {(r["variant"], r["task_id"]): r for r in rows}
@@ -73,22 +74,28 @@ def write_report(run_dir: str | Path) -> ReportPaths:
         entries = []
         for v in variants:
             found = traces.get((v, task_id))
-            prefix = f"{stem}_files/{slug(v)}/"
-            if found is not None:
-                _copy_images(found[0], found[1], report / "q" / prefix)
-            entries.append((v, rows_by_key.get((v, task_id)), found[1] if found else None, prefix))
-        (report / "q" / f"{stem}.html").write_text(question_page(task, entries), encoding="utf-8")
+            src = _image_links(folder, found[0], report / "q") if found is not None else _no_images
+            entries.append((v, rows_by_key.get((v, task_id)), found[1] if found else None, src))
+        files[f"report/q/{stem}.html"] = question_page(task, entries).encode()
         questions.append((task_id, task["category"], task["subcategory"], f"q/{stem}.html"))
     index = index_page(summary, folder.meta().data(), sorted(plots), questions, rows_by_key, variants)
-    (report / "index.html").write_text(index, encoding="utf-8")
+    files["report/index.html"] = index.encode()
+    files["report/questions.js"] = index_data(questions, rows_by_key, variants, [f"v-{slug(v)}" for v in variants])
+    files["report/questions.html"] = page("pw_ray benchmark report: questions", browse_body(len(questions))).encode()
+    folder.write_outputs(files)
     return ReportPaths(run_dir / "summary.md", run_dir / "summary.json", run_dir / "results.csv", report / "index.html")
 
 
-def _copy_images(folder: Path, trace: Trace, dest: Path) -> None:
-    names = [*trace.route_images, *trace.thumbnails.values()]
-    if names:
-        dest.mkdir(parents=True, exist_ok=True)
-    for name in names:
-        base = posixpath.basename(name)  # a bare file name: a trace never points outside its folder
-        if (folder / base).is_file():
-            shutil.copyfile(folder / base, dest / base)
+def _image_links(folder: RunFolder, trace_folder: Path, page_folder: Path) -> Callable[[str], str | None]:
+    """Links from a page in ``page_folder`` to a trace's images where they lie in ``traces/``
+    (never copied; ``None`` for a missing one, which the page leaves out)."""
+
+    def src(name: str) -> str | None:
+        path = folder.trace_file(trace_folder, name)
+        return None if path is None else Path(os.path.relpath(path, page_folder.resolve())).as_posix()
+
+    return src
+
+
+def _no_images(name: str) -> str | None:
+    return None

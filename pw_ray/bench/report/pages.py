@@ -1,20 +1,21 @@
 """The HTML report: an index with the tables and plots, and one page per question.
 
-Every text that comes from a task, a model or an error is escaped; the pages have no scripts and
-link only to files inside the report folder, so the folder can be copied or served as it is.
+Every text that comes from a task, a model or an error is escaped. Pages link to files inside the
+run folder only: the report's own, and the trace images in ``traces/``. The index lists the
+first questions itself; ``questions.html`` browses all of them (:mod:`.browse`).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import posixpath
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from html import escape
 from typing import Any
 
 from pw_ray.bench.log import Trace
+from pw_ray.bench.report.browse import FIRST_PAGE
 from pw_ray.bench.report.markdown import (
     cost_text,
     exclusions_text,
@@ -52,7 +53,12 @@ svg.tree g.node.pruned circle{fill:#fff;stroke-dasharray:2 2}svg.tree g.node.pru
 .cand img{display:block;max-width:104px;max-height:104px;margin:0 auto 2px}
 .route img{max-width:240px;border:1px solid #ccc;margin:2px}
 pre.reason{white-space:pre-wrap;margin:0;font-size:90%;max-width:60em}
+td.v-c{color:#1a7f37}td.v-w{color:#c62828}td.v-f{background:#fde0e0}td.v-n,td.v-na{color:#777}
 """
+
+
+FAILED_SHOWN = 200
+"""Failed rows the index lists (a run failing everywhere must not make the index huge)."""
 
 
 def slug(text: str) -> str:
@@ -216,17 +222,24 @@ def index_page(
             f"<figcaption>Accuracy against mean {esc(summary['time']['label'])}, {what}; bars: 95% Wilson intervals.</figcaption></figure>"
         )
     if summary["failed"]:
+        failed = summary["failed"]
+        more = f"; the first {FAILED_SHOWN} here, every one in results.csv" if len(failed) > FAILED_SHOWN else ""
         parts.append(
             _table(
                 "failed",
-                f"Failed rows ({len(summary['failed'])}), left out of accuracy",
+                f"Failed rows ({len(failed)}{more}), left out of accuracy",
                 ["variant", "question", "error", "message", "step"],
                 [
                     f"<tr><td>{esc(f['variant'])}</td><td>{esc(f['task_id'])}</td><td>{esc(f['type'])}</td>"
                     f"<td>{esc(f['message'])}</td><td>{esc('—' if f['step'] is None else f['step'])}</td></tr>"
-                    for f in summary["failed"]
+                    for f in failed[:FAILED_SHOWN]
                 ],
             )
+        )
+    if len(questions) > FIRST_PAGE:
+        parts.append(
+            f"<p id='browse'>The first {FIRST_PAGE} of {len(questions)} questions below; "
+            "<a href='questions.html'>browse and filter all of them</a>.</p>"
         )
     parts.append(
         _table(
@@ -242,18 +255,22 @@ def index_page(
                     for v in variants
                 )
                 + "</tr>"
-                for task_id, cat, sub, href in questions
+                for task_id, cat, sub, href in questions[:FIRST_PAGE]
             ],
         )
     )
     return page("pw_ray benchmark report", "".join(parts))
 
 
+ImageLinks = Callable[[str], str | None]
+"""A trace's image name -> the link to it from the page (``None``: missing, left out)."""
+
+
 def question_page(
     task: dict[str, Any],
-    entries: Sequence[tuple[str, dict[str, Any] | None, Trace | None, str]],
+    entries: Sequence[tuple[str, dict[str, Any] | None, Trace | None, ImageLinks]],
 ) -> str:
-    """``entries``: (variant, row, trace, image folder prefix) for every variant in order."""
+    """``entries``: (variant, row, trace, its image links) for every variant in order."""
     parts = [
         "<p><a href='../index.html'>← all questions</a></p>",
         f"<h1>{esc(task['id'])}</h1><p>{esc(task.get('category', ''))} / {esc(task.get('subcategory', ''))}</p>",
@@ -296,12 +313,12 @@ def question_page(
             f"<td class='num'>{esc(row['agent_calls'] if row['agent_calls'] is not None else '—')}</td><td>{esc(error)}</td></tr>"
         )
     parts.append(_table("compare", "Every method on this question", head, body))
-    for variant, row, trace, prefix in entries:
-        parts.append(_variant_section(variant, row, trace, prefix))
+    for variant, row, trace, src in entries:
+        parts.append(_variant_section(variant, row, trace, src))
     return page(f"{task['id']}", "".join(parts))
 
 
-def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | None, prefix: str) -> str:
+def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | None, src: ImageLinks) -> str:
     anchor = f"v-{slug(variant)}"
     parts = [f"<section id='{anchor}'><h2>{esc(variant)} {verdict_html(row)}</h2>"]
     if row is not None and row["status"] != "ok":
@@ -373,7 +390,8 @@ def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | No
                 thumb = thumbs.get(str(n["id"])) or (
                     thumbs.get(str(n.get("duplicate_of"))) if n.get("duplicate_of") is not None else None
                 )
-                img = f"<img src='{esc(prefix + posixpath.basename(thumb))}' alt='node {n['id']}'>" if thumb else ""
+                link = src(thumb) if thumb else None
+                img = f"<img src='{esc(link)}' alt='node {n['id']}'>" if link else ""
                 rank = "duplicate" if n["pruned"] else ("unranked" if n["rank"] is None else f"#{n['rank'] + 1}")
                 parent = by_id.get(n["parent"]) if n["parent"] is not None else None
                 cards.append(
@@ -397,10 +415,8 @@ def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | No
         )
     if trace.route_images:
         parts.append("<h3>Route images</h3><div class='route'>")
-        parts += [
-            f"<img src='{esc(prefix + posixpath.basename(name))}' alt='route depth {i}'>"
-            for i, name in enumerate(trace.route_images)
-        ]
+        links = [src(name) for name in trace.route_images]
+        parts += [f"<img src='{esc(link)}' alt='route depth {i}'>" for i, link in enumerate(links) if link]
         parts.append("</div>")
     parts.append("</section>")
     return "".join(parts)

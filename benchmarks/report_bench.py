@@ -1,0 +1,160 @@
+"""Results folder sizes and the report index at scale, measured side by side in one run.
+
+``sizes``: a demo-like slice (configs/bench/mini.yaml's six variants on the first ``--limit``
+questions of builtin:mini, offline agents, default 320x240) is run into a fresh folder by this
+checkout and, with ``--baseline DIR``, by the checkout in DIR (another pw_ray, e.g. main), each in
+its own process; then the bytes on disk per row: the traces, the report, and the whole folder.
+Goal (issue 31): at most 50 KB per row at the default trace level.
+
+``index``: a synthetic run of ``--rows`` rows (default 20,000: 7 variants x 2,858 questions,
+no traces) gets its report; the bytes of the index page and its JSON index, and, in headless
+Chromium (Debian's chromium and chromium-driver), the time from navigation to a rendered first
+page of the question list, best of ``--loads``. Goal: under 2 s.
+
+    python benchmarks/report_bench.py sizes [--limit 2] [--baseline /path/to/other/checkout]
+    python benchmarks/report_bench.py index [--rows 20000] [--loads 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+RUN = """
+import sys
+from pathlib import Path
+from pw_ray import RunConfig
+from pw_ray.bench import run_bench, write_report
+config = RunConfig.from_yaml(sys.argv[1])
+config = config.model_copy(update={"bench": config.bench.model_copy(update={"limit": int(sys.argv[3])})})
+run_bench(config, Path(sys.argv[2]), progress=False)
+write_report(Path(sys.argv[2]))
+"""
+
+
+def _bytes(path: Path) -> int:
+    return sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) if path.exists() else 0
+
+
+def _files(path: Path) -> int:
+    return sum(1 for p in path.rglob("*") if p.is_file()) if path.exists() else 0
+
+
+def run_slice(checkout: Path, out: Path, limit: int) -> dict[str, float]:
+    """Run the slice with the pw_ray of ``checkout`` into ``out``; its sizes."""
+    env = {**os.environ, "PYTHONPATH": str(checkout), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    started = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-c", RUN, str(checkout / "configs/bench/mini.yaml"), str(out), str(limit)],
+        env=env,
+        check=True,
+        cwd=checkout,
+    )
+    took = time.perf_counter() - started
+    rows = sum(1 for line in (out / "results.jsonl").read_text().splitlines() if line.strip())
+    total = _bytes(out)
+    return {
+        "rows": rows,
+        "seconds": took,
+        "traces_kb_per_row": _bytes(out / "traces") / rows / 1024,
+        "report_kb_per_row": _bytes(out / "report") / rows / 1024,
+        "total_kb_per_row": total / rows / 1024,
+        "total_mb": total / 2**20,
+        "files": _files(out),
+    }
+
+
+def sizes(args: argparse.Namespace) -> None:
+    checkouts = {"this": ROOT}
+    if args.baseline:
+        checkouts = {"baseline": Path(args.baseline).resolve(), **checkouts}
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, checkout in checkouts.items():
+            results[name] = run_slice(checkout, Path(tmp) / name, args.limit)
+    keys = ["rows", "traces_kb_per_row", "report_kb_per_row", "total_kb_per_row", "total_mb", "files", "seconds"]
+    print(f"{'':20s}" + "".join(f"{n:>12s}" for n in results))
+    for key in keys:
+        print(f"{key:20s}" + "".join(f"{results[n][key]:12.1f}" for n in results))
+    if "baseline" in results:
+        ratio = results["this"]["total_kb_per_row"] / results["baseline"]["total_kb_per_row"]
+        print(f"bytes per row, this / baseline: {ratio:.3f}")
+    print(f"goal: total_kb_per_row <= 50 at the default trace level: {results['this']['total_kb_per_row'] <= 50}")
+    print(json.dumps(results))
+
+
+def index(args: argparse.Namespace) -> None:
+    sys.path.insert(0, str(ROOT))
+    from pw_ray.bench import write_report
+    from tests.bench.report_runs import big_run
+
+    with tempfile.TemporaryDirectory() as tmp:
+        run = big_run(Path(tmp) / "big", args.rows)
+        started = time.perf_counter()
+        paths = write_report(run)
+        built = time.perf_counter() - started
+        report = paths.html.parent
+        index_bytes = paths.html.stat().st_size
+        data_bytes = sum(p.stat().st_size for p in report.glob("index*.js*"))
+        print(f"rows: {args.rows}; report built in {built:.1f} s")
+        print(f"index.html: {index_bytes / 1024:.1f} KB; JSON index: {data_bytes / 1024:.1f} KB")
+        biggest = max((p.stat().st_size for p in (report / "q").glob("*.html")), default=0)
+        print(f"largest question page: {biggest / 1024:.1f} KB")
+        times = load_times(paths.html, args.loads)
+        print(f"load to a rendered first page, best of {len(times)}: {min(times):.3f} s (all: {times})")
+        print(f"goal: under 2 s: {min(times) < 2}")
+
+
+def load_times(html: Path, loads: int) -> list[float]:
+    """Seconds from navigation to the question list's first page being drawn, per load."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--allow-file-access-from-files"):
+        options.add_argument(flag)
+    driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
+    try:
+        times = []
+        for _ in range(loads):
+            driver.get("about:blank")
+            started = time.perf_counter()
+            driver.get(html.as_uri())
+            # the page sets data-ready on the list once its first page of rows is in the DOM
+            for _ in range(600):
+                if driver.execute_script("return document.getElementById('qlist')?.dataset.ready === '1'"):
+                    break
+                time.sleep(0.005)
+            else:
+                raise RuntimeError("the question list never became ready")
+            times.append(round(time.perf_counter() - started, 3))
+        return times
+    finally:
+        driver.quit()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="mode", required=True)
+    s = sub.add_parser("sizes")
+    s.add_argument("--limit", type=int, default=2, help="questions of builtin:mini (default 2: 12 rows)")
+    s.add_argument("--baseline", help="another checkout to run the same slice with (e.g. /work/main)")
+    s.set_defaults(func=sizes)
+    i = sub.add_parser("index")
+    i.add_argument("--rows", type=int, default=20_000)
+    i.add_argument("--loads", type=int, default=3)
+    i.set_defaults(func=index)
+    args = parser.parse_args()
+    args.func(args)
+
+
+if __name__ == "__main__":
+    main()
