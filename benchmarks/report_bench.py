@@ -7,12 +7,13 @@ its own process; then the bytes on disk per row: the traces, the report, and the
 Goal (issue 31): at most 50 KB per row at the default trace level.
 
 ``index``: a synthetic run of ``--rows`` rows (default 20,000: 7 variants x 2,858 questions,
-no traces) gets its report; the bytes of the index page and its JSON index, and, in headless
-Chromium (Debian's chromium and chromium-driver), the time from navigation to a rendered first
-page of the question list, best of ``--loads``. Goal: under 2 s.
+no traces) gets its report; the bytes of the index page, the question browser and its JSON
+index, and, in headless Chromium (Debian's chromium and chromium-driver), the time from
+navigation to the index loaded and to the browser's first page of questions drawn, best of
+``--loads``. Goal: under 2 s.
 
     python benchmarks/report_bench.py sizes [--limit 2] [--baseline /path/to/other/checkout]
-    python benchmarks/report_bench.py index [--rows 20000] [--loads 3]
+    python benchmarks/report_bench.py index [--rows 20000] [--loads 3] [--baseline /path/to/other/checkout]
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -102,24 +104,39 @@ def index(args: argparse.Namespace) -> None:
         paths = write_report(run)
         built = time.perf_counter() - started
         report = paths.html.parent
-        index_bytes = paths.html.stat().st_size
-        data_bytes = sum(p.stat().st_size for p in report.glob("index*.js*"))
         print(f"rows: {args.rows}; report built in {built:.1f} s")
-        print(f"index.html: {index_bytes / 1024:.1f} KB; JSON index: {data_bytes / 1024:.1f} KB")
+        print(f"index.html: {paths.html.stat().st_size / 1024:.1f} KB")
+        print(f"questions.html: {(report / 'questions.html').stat().st_size / 1024:.1f} KB")
+        print(f"questions.js (the JSON index): {(report / 'questions.js').stat().st_size / 1024:.1f} KB")
         biggest = max((p.stat().st_size for p in (report / "q").glob("*.html")), default=0)
         print(f"largest question page: {biggest / 1024:.1f} KB")
-        times = load_times(paths.html, args.loads)
-        print(f"load to a rendered first page, best of {len(times)}: {min(times):.3f} s (all: {times})")
-        print(f"goal: under 2 s: {min(times) < 2}")
+        for name, ready in (
+            ("index.html", "return document.readyState === 'complete'"),
+            ("questions.html", "return document.getElementById('qlist')?.dataset.ready === '1'"),
+        ):
+            times = load_times(report / name, ready, args.loads)
+            print(f"{name}: navigation to drawn, best of {len(times)}: {min(times):.3f} s (all: {times})")
+            print(f"  goal under 2 s: {min(times) < 2}")
+        if args.baseline:  # the same rows reported by another checkout, loaded the same way
+            other = Path(tmp) / "baseline"
+            shutil.copytree(run, other, ignore=shutil.ignore_patterns("report*", "summary*", "results.csv"))
+            env = {**os.environ, "PYTHONPATH": str(Path(args.baseline).resolve())}
+            code = "import sys; from pw_ray.bench import write_report; write_report(sys.argv[1])"
+            subprocess.run([sys.executable, "-c", code, str(other)], env=env, check=True, cwd=args.baseline)
+            html = other / "report" / "index.html"
+            times = load_times(html, "return document.readyState === 'complete'", args.loads)
+            print(
+                f"baseline index.html: {html.stat().st_size / 1024:.1f} KB, loaded in {min(times):.3f} s (all: {times})"
+            )
 
 
-def load_times(html: Path, loads: int) -> list[float]:
-    """Seconds from navigation to the question list's first page being drawn, per load."""
+def load_times(html: Path, ready: str, loads: int) -> list[float]:
+    """Seconds from navigation until ``ready`` (a script) holds, per load, in headless Chromium."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
     options = webdriver.ChromeOptions()
-    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--allow-file-access-from-files"):
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
         options.add_argument(flag)
     driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
     try:
@@ -127,14 +144,13 @@ def load_times(html: Path, loads: int) -> list[float]:
         for _ in range(loads):
             driver.get("about:blank")
             started = time.perf_counter()
-            driver.get(html.as_uri())
-            # the page sets data-ready on the list once its first page of rows is in the DOM
-            for _ in range(600):
-                if driver.execute_script("return document.getElementById('qlist')?.dataset.ready === '1'"):
+            driver.get(html.as_uri())  # returns once the page has loaded, its scripts run
+            for _ in range(2000):
+                if driver.execute_script(ready):
                     break
                 time.sleep(0.005)
             else:
-                raise RuntimeError("the question list never became ready")
+                raise RuntimeError(f"{html.name} never became ready")
             times.append(round(time.perf_counter() - started, 3))
         return times
     finally:
@@ -151,6 +167,7 @@ def main() -> None:
     i = sub.add_parser("index")
     i.add_argument("--rows", type=int, default=20_000)
     i.add_argument("--loads", type=int, default=3)
+    i.add_argument("--baseline", help="another checkout whose report of the same rows to load too")
     i.set_defaults(func=index)
     args = parser.parse_args()
     args.func(args)

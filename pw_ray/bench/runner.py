@@ -31,10 +31,14 @@ from pw_ray.methods import method_named
 from pw_ray.search.result import SolveResult
 from pw_ray.tasks.loader import load_tasks
 from pw_ray.tasks.records import TaskRecord
+from pw_ray.world.imaging import decode_image, encode_thumbnail
 
 #: What a bench trace keeps where the config leaves ``search.route_images`` and
 #: ``search.thumbnails`` unset: the route's images, and a thumbnail of this size of every candidate.
 BENCH_THUMBNAILS = 96
+
+#: The longest side of a route image in a ``bench.trace: route`` trace: what the question page shows.
+ROUTE_SIDE = 240
 
 
 def variant_search(config: RunConfig, variant: VariantConfig) -> SearchConfig:
@@ -257,7 +261,7 @@ def _run_locked(
                         task, variant.method, searches[variant.name], variant.agents, progress=reached
                     )
                     if bench.trace != "none":
-                        _write_trace(folder, variant, task, result)
+                        _write_trace(folder, variant, task, result, bench.trace)
                     row = row_of(variant, task, result, agents)
                 except Exception as exc:  # one question's failure is its own row, not the run's end
                     took = time.perf_counter() - started
@@ -333,7 +337,7 @@ def _begin_session(
     return folder.begin(session, hashes, settings, config.model_dump(mode="json"))
 
 
-def _write_trace(folder: RunFolder, variant: VariantConfig, task: TaskRecord, result: SolveResult) -> None:
+def _write_trace(folder: RunFolder, variant: VariantConfig, task: TaskRecord, result: SolveResult, level: str) -> None:
     about = TraceTask(
         id=task.id,
         category=task.big_task,
@@ -342,4 +346,7 @@ def _write_trace(folder: RunFolder, variant: VariantConfig, task: TaskRecord, re
         options=task.options,
         answer=task.answer,
     )
-    folder.write_trace(variant.name, about, result.to_dict(), result.route_images, result.thumbnails)
+    route = result.route_images
+    if level == "route":  # the size the question page shows them at; full keeps them as rendered
+        route = [encode_thumbnail(decode_image(image), ROUTE_SIDE) for image in route]
+    folder.write_trace(variant.name, about, result.to_dict(), route, result.thumbnails)

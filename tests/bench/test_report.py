@@ -323,3 +323,28 @@ def test_a_real_run_reports_the_tree_thumbnails_and_every_method(tmp_path: Path)
     assert all(v in compare for v in ("Passive", "Active", "ParallelWorld", "K=2"))
     rows = load_results(out)
     assert len(rows) == 4 and all(math.isfinite(r["wall_s"]) for r in rows)
+
+
+def test_a_20000_row_report_keeps_the_index_small_and_lists_questions_from_a_compact_index(tmp_path: Path) -> None:
+    from .report_runs import BIG_VARIANTS, big_run
+
+    paths = write_report(big_run(tmp_path / "big", 20_000))
+    report = paths.html.parent
+    questions = -(-20_000 // len(BIG_VARIANTS))
+    index = Page(paths.html.read_text())
+    assert not index.find("script")  # the index stays a plain page
+    listed = {a["href"].split("#")[0] for a in index.find("a") if a["href"].startswith("q/")}
+    assert len(listed) == 50 and "questions.html" in {a["href"] for a in index.find("a")}
+    assert len(index.find("tr")) < 400  # not a row per question, nor one per failed row
+    data = (report / "questions.js").read_text()
+    assert data.startswith("window.PW_INDEX=") and data.endswith(";\n")
+    loaded = json.loads(data[len("window.PW_INDEX=") : -2])
+    assert len(loaded["questions"]) == questions and loaded["variants"] == [v for v, _, _ in BIG_VARIANTS]
+    first = loaded["questions"][0]
+    assert first[0] == "q00000" and (report / first[2]).is_file() and len(first[3]) == len(BIG_VARIANTS)
+    assert first[3][0] == "f"  # row 0 failed (and was marked forced): a failed row has no verdict
+    # bytes: the index page and its data stay small; a question page well under 1 MB
+    assert paths.html.stat().st_size < 200_000 and len(data) < 60 * questions
+    assert max(p.stat().st_size for p in (report / "q").glob("*.html")) < 1_000_000
+    browse = Page((report / "questions.html").read_text())
+    assert [s["src"] for s in browse.find("script") if "src" in s] == ["questions.js"]

@@ -111,3 +111,31 @@ def test_index_and_a_question_page_render_without_errors(browser: Any, tmp_path:
     assert len(browser.find_elements(By.CSS_SELECTOR, ".cand img")) == 6
     assert _images_loaded(browser) == []
     assert _errors(browser) == []
+
+
+def test_the_question_browser_pages_and_filters_a_large_run(browser: Any, tmp_path: Path) -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select
+
+    from .report_runs import big_run
+
+    paths = write_report(big_run(tmp_path / "big", 2_000))  # 286 questions: six pages
+    _errors(browser)
+    _open(browser, (paths.html.parent / "questions.html").resolve().as_uri())
+    assert browser.execute_script("return document.getElementById('qlist').dataset.ready") == "1"
+    rows = browser.find_elements(By.CSS_SELECTOR, "#qlist tbody tr")
+    assert len(rows) == 50 and rows[0].text.startswith("q00000")
+    assert "286 of 286 questions · page 1 of 6" in browser.find_element(By.ID, "count").text
+    browser.find_element(By.ID, "next").click()
+    assert browser.find_elements(By.CSS_SELECTOR, "#qlist tbody tr")[0].text.startswith("q00050")
+    Select(browser.find_element(By.ID, "variant")).select_by_visible_text("Passive")
+    Select(browser.find_element(By.ID, "verdict")).select_by_visible_text("failed")
+    shown = browser.find_elements(By.CSS_SELECTOR, "#qlist tbody tr")
+    assert [r.text.split()[0] for r in shown] == ["q00000", "q00097", "q00194"]  # every 97th row failed
+    assert all(r.find_element(By.CSS_SELECTOR, "td:nth-child(4)").text == "failed" for r in shown)
+    browser.find_element(By.ID, "text").send_keys("q0019")
+    assert [r.text.split()[0] for r in browser.find_elements(By.CSS_SELECTOR, "#qlist tbody tr")] == ["q00194"]
+    link = browser.find_element(By.CSS_SELECTOR, "#qlist tbody tr td a")
+    link.click()
+    assert browser.find_element(By.ID, "compare").is_displayed()
+    assert _errors(browser) == []

@@ -20,7 +20,7 @@ from pw_ray.bench.log import RunFolder
 from pw_ray.bench.report.browse import browse_body, index_data
 from pw_ray.bench.report.data import COLUMNS, load_results, normalize, to_csv
 from pw_ray.bench.report.markdown import to_markdown
-from pw_ray.bench.report.pages import index_page, page, question_page, slug
+from pw_ray.bench.report.pages import STYLE, index_page, page, question_page, slug
 from pw_ray.bench.report.plots import accuracy_vs_time
 from pw_ray.bench.report.tables import summarize
 
@@ -80,6 +80,7 @@ def write_report(run_dir: str | Path) -> ReportPaths:
         questions.append((task_id, task["category"], task["subcategory"], f"q/{stem}.html"))
     index = index_page(summary, folder.meta().data(), sorted(plots), questions, rows_by_key, variants)
     files["report/index.html"] = index.encode()
+    files["report/style.css"] = STYLE.encode()
     files["report/questions.js"] = index_data(questions, rows_by_key, variants, [f"v-{slug(v)}" for v in variants])
     files["report/questions.html"] = page("pw_ray benchmark report: questions", browse_body(len(questions))).encode()
     folder.write_outputs(files)

@@ -71,10 +71,12 @@ def esc(value: Any) -> str:
     return escape(str(value), quote=True)
 
 
-def page(title: str, body: str) -> str:
+def page(title: str, body: str, root: str = "") -> str:
+    """An HTML page; ``root`` leads from it to the report folder, where ``style.css`` (:data:`STYLE`,
+    one file rather than a copy in each of thousands of pages) lies."""
     return (
         f"<!doctype html><html lang='en'><head><meta charset='utf-8'><title>{esc(title)}</title>"
-        f"<style>{STYLE}</style></head><body>{body}</body></html>"
+        f"<link rel='stylesheet' href='{root}style.css'></head><body>{body}</body></html>"
     )
 
 
@@ -315,7 +317,7 @@ def question_page(
     parts.append(_table("compare", "Every method on this question", head, body))
     for variant, row, trace, src in entries:
         parts.append(_variant_section(variant, row, trace, src))
-    return page(f"{task['id']}", "".join(parts))
+    return page(f"{task['id']}", "".join(parts), root="../")
 
 
 def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | None, src: ImageLinks) -> str:
