@@ -12,7 +12,7 @@ index, and, in headless Chromium (Debian's chromium and chromium-driver), the ti
 navigation to the index loaded and to the browser's first page of questions drawn, best of
 ``--loads``. Goal: under 2 s.
 
-    python benchmarks/report_bench.py sizes [--limit 2] [--baseline /path/to/other/checkout]
+    python benchmarks/report_bench.py sizes [--limit 2] [--baseline /path/to/other/checkout] [--levels none,route,full]
     python benchmarks/report_bench.py index [--rows 20000] [--loads 3] [--baseline /path/to/other/checkout]
 """
 
@@ -36,7 +36,8 @@ from pathlib import Path
 from pw_ray import RunConfig
 from pw_ray.bench import run_bench, write_report
 config = RunConfig.from_yaml(sys.argv[1])
-config = config.model_copy(update={"bench": config.bench.model_copy(update={"limit": int(sys.argv[3])})})
+bench = {"limit": int(sys.argv[3]), **({"trace": sys.argv[4]} if len(sys.argv) > 4 else {})}
+config = config.model_copy(update={"bench": config.bench.model_copy(update=bench)})
 run_bench(config, Path(sys.argv[2]), progress=False)
 write_report(Path(sys.argv[2]))
 """
@@ -50,12 +51,21 @@ def _files(path: Path) -> int:
     return sum(1 for p in path.rglob("*") if p.is_file()) if path.exists() else 0
 
 
-def run_slice(checkout: Path, out: Path, limit: int) -> dict[str, float]:
-    """Run the slice with the pw_ray of ``checkout`` into ``out``; its sizes."""
+def run_slice(checkout: Path, out: Path, limit: int, level: str | None = None) -> dict[str, float]:
+    """Run the slice with the pw_ray of ``checkout`` into ``out`` (at trace ``level``, where it
+    has the setting); its sizes."""
     env = {**os.environ, "PYTHONPATH": str(checkout), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     started = time.perf_counter()
     subprocess.run(
-        [sys.executable, "-c", RUN, str(checkout / "configs/bench/mini.yaml"), str(out), str(limit)],
+        [
+            sys.executable,
+            "-c",
+            RUN,
+            str(checkout / "configs/bench/mini.yaml"),
+            str(out),
+            str(limit),
+            *([level] if level else []),
+        ],
         env=env,
         check=True,
         cwd=checkout,
@@ -75,13 +85,15 @@ def run_slice(checkout: Path, out: Path, limit: int) -> dict[str, float]:
 
 
 def sizes(args: argparse.Namespace) -> None:
-    checkouts = {"this": ROOT}
+    runs: dict[str, tuple[Path, str | None]] = {}
     if args.baseline:
-        checkouts = {"baseline": Path(args.baseline).resolve(), **checkouts}
+        runs["baseline"] = (Path(args.baseline).resolve(), None)
+    for level in args.levels.split(","):
+        runs["this" if level == "route" else level] = (ROOT, level)
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for name, checkout in checkouts.items():
-            results[name] = run_slice(checkout, Path(tmp) / name, args.limit)
+        for name, (checkout, level) in runs.items():
+            results[name] = run_slice(checkout, Path(tmp) / name, args.limit, level)
     keys = ["rows", "traces_kb_per_row", "report_kb_per_row", "total_kb_per_row", "total_mb", "files", "seconds"]
     print(f"{'':20s}" + "".join(f"{n:>12s}" for n in results))
     for key in keys:
@@ -89,7 +101,8 @@ def sizes(args: argparse.Namespace) -> None:
     if "baseline" in results:
         ratio = results["this"]["total_kb_per_row"] / results["baseline"]["total_kb_per_row"]
         print(f"bytes per row, this / baseline: {ratio:.3f}")
-    print(f"goal: total_kb_per_row <= 50 at the default trace level: {results['this']['total_kb_per_row'] <= 50}")
+    if "this" in results:
+        print(f"goal: total_kb_per_row <= 50 at the default trace level: {results['this']['total_kb_per_row'] <= 50}")
     print(json.dumps(results))
 
 
@@ -163,6 +176,9 @@ def main() -> None:
     s = sub.add_parser("sizes")
     s.add_argument("--limit", type=int, default=2, help="questions of builtin:mini (default 2: 12 rows)")
     s.add_argument("--baseline", help="another checkout to run the same slice with (e.g. /work/main)")
+    s.add_argument(
+        "--levels", default="route", help="bench.trace levels of this checkout to run (e.g. none,route,full)"
+    )
     s.set_defaults(func=sizes)
     i = sub.add_parser("index")
     i.add_argument("--rows", type=int, default=20_000)
