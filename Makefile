@@ -16,7 +16,14 @@ $(BIN)/.installed: pyproject.toml
 
 install: $(BIN)/.installed
 
+# A first look (one question of each category, the three methods) and its tables, then the rest
+# of builtin:mini into the same folder: the first look's rows are kept, Ctrl-C stops at any
+# point, and rerunning `make demo` resumes.
 demo: $(BIN)/.installed
+	$(BIN)/pw-ray bench --config configs/bench/first-look.yaml --out runs/mini
+	@echo "make demo: that was the first look (6 questions x Passive, Active, ParallelWorld). Now the rest of"
+	@echo "make demo: builtin:mini (228 rows in all); Ctrl-C stops, make demo resumes:"
+	@echo "make demo:   $(BIN)/pw-ray bench --config configs/bench/mini.yaml --out runs/mini"
 	$(BIN)/pw-ray bench --config configs/bench/mini.yaml --out runs/mini
 
 render: $(BIN)/.installed

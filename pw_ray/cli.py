@@ -354,7 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument(
             "--source",
             default="builtin",
-            help="builtin, builtin:mini, builtin:standard, builtin:hard, a .jsonl/.json file or a folder",
+            help="builtin, builtin:mini, builtin:sample, builtin:standard, builtin:hard, a .jsonl/.json file or a folder",
         )
         p.add_argument("--skip-bad", action="store_true", help="leave out bad records instead of stopping")
         p.set_defaults(func=func)

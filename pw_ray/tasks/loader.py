@@ -29,7 +29,7 @@ def load_tasks(source: str | Path, *, skip_bad: bool = False) -> TaskList:
     """Load task records.
 
     ``source`` is ``"builtin"`` (the whole built-in suite), ``"builtin:mini"`` (about two tasks
-    per subcategory), a ``.jsonl`` file (one record per line), an ESI-style ``.json`` file (one
+    per subcategory), ``"builtin:sample"`` (one per category), a ``.jsonl`` file (one record per line), an ESI-style ``.json`` file (one
     record or a list of them) or a folder of such files. Errors name the file, the line or
     record id and the field; with ``skip_bad=True`` bad records are left out and their errors
     are listed in ``TaskList.errors`` while the rest load.

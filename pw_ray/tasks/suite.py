@@ -16,10 +16,15 @@ from pw_ray.tasks.records import TaskRecord
 INSTANCES_PER_SUBCATEGORY = 20
 MINI_PER_SUBCATEGORY = 2
 
-#: ``builtin:<variant>``: which families (a tier, or all), and how many instances of each
+FIRST_OF_CATEGORY = "first of each category"
+"""The families of ``builtin:sample``: each ESI category's first subcategory, once."""
+
+#: ``builtin:<variant>``: which families (a tier, all, or the first of each category), and how
+#: many instances of each
 VARIANTS = {
     "full": ("all", INSTANCES_PER_SUBCATEGORY),
     "mini": ("all", MINI_PER_SUBCATEGORY),
+    "sample": (FIRST_OF_CATEGORY, 1),
     "standard": ("standard", INSTANCES_PER_SUBCATEGORY),
     "hard": ("hard", INSTANCES_PER_SUBCATEGORY),
 }
@@ -53,10 +58,16 @@ def witness(task: TaskRecord) -> Witness:
 
 
 def builtin_tasks(variant: str = "full") -> list[TaskRecord]:
-    """The built-in suite: ``full`` (all instances), ``mini`` (two per subcategory), or one tier
+    """The built-in suite: ``full`` (all instances), ``mini`` (two per subcategory), ``sample``
+    (one question per ESI category, the first of mini's: a first look in minutes), or one tier
     (``standard`` or ``hard``)."""
     if variant not in VARIANTS:
         names = ", ".join(["builtin"] + [f"builtin:{v}" for v in VARIANTS if v != "full"])
         raise TaskError(f"unknown built-in suite 'builtin:{variant}' (use {names})")
     tier, count = VARIANTS[variant]
-    return [f.instance(i).record for f in FAMILIES if tier in ("all", f.tier) for i in range(count)]
+    families: list[Family] = []
+    for f in FAMILIES:
+        first = all(f.category != g.category for g in families)
+        if (first and tier == FIRST_OF_CATEGORY) or tier in ("all", f.tier):
+            families.append(f)
+    return [f.instance(i).record for f in families for i in range(count)]

@@ -141,3 +141,15 @@ def test_a_resume_keeps_what_still_holds_and_reruns_only_what_changed(tmp_path: 
     ]
     assert list(meta["task_files"]) == [str(tasks_file)] and len(meta["task_files"][str(tasks_file)]) == 16
     assert task_hash(load_tasks(tasks_file)[1]) == next(r["task_hash"] for r in after if r["task_id"] == task_ids[1])
+
+
+def test_the_first_look_runs_rows_the_mini_run_keeps() -> None:
+    configs = Path(__file__).resolve().parents[2] / "configs" / "bench"
+    first, mini = RunConfig.from_yaml(configs / "first-look.yaml"), RunConfig.from_yaml(configs / "mini.yaml")
+    assert first.bench.suites == ("builtin:sample",)
+    by_name = {v.name: v for v in mini.bench.variants}
+    assert {v.method for v in first.bench.variants} == {"passive", "active", "parallelworld"}
+    for variant in first.bench.variants:
+        mine = settings_hash(variant_settings(first, variant, variant_search(first, variant)))
+        theirs = by_name[variant.name]
+        assert mine == settings_hash(variant_settings(mini, theirs, variant_search(mini, theirs))), variant.name

@@ -69,6 +69,15 @@ def test_sizes_and_mini_subset() -> None:
         load_tasks("builtin:huge")
 
 
+def test_the_sample_is_one_question_of_every_category_from_mini() -> None:
+    sample, mini = load_tasks("builtin:sample"), MINI
+    assert len(sample) == len({t.big_task for t in mini}) == len({t.big_task for t in sample})
+    assert all(t in mini for t in sample)
+    for task in sample:  # each category's first subcategory, its first question
+        first = next(t for t in mini if t.big_task == task.big_task)
+        assert task.id == first.id
+
+
 def test_generation_is_reproducible_byte_for_byte() -> None:
     again = load_tasks("builtin")
     assert [t.model_dump_json() for t in again] == [t.model_dump_json() for t in FULL]
