@@ -58,10 +58,12 @@ REPORT = "report"
 OUTPUT_NAMES = ("summary.md", "summary.json", "results.csv", REPORT)
 """What ``pw-ray report`` derives from the log (:meth:`RunFolder.write_outputs`); written here too."""
 
-LOG_FORMAT = 1
+LOG_FORMAT = 2
 """The layout this module writes and reads: 1 is every folder written by pw_ray 0.1 (rows
-before statuses and identities included). Raise it, and teach :meth:`RunFolder.meta` the old
-one, when a change would make an older pw_ray misread a folder."""
+before statuses and identities included; images in each trace's folder); 2 stores images once
+per question in ``traces/images/`` and gzips large traces, which pw_ray 0.1 would report without
+them, so it refuses the folder instead. Both read here. Raise it, and teach :meth:`RunFolder.meta`
+the old one, when a change would make an older pw_ray misread a folder."""
 
 
 class RowError(BaseModel):
@@ -212,7 +214,8 @@ class RunMeta(Headline):
     config: dict[str, Any] = {}
     settings: dict[str, dict[str, Any]] = {}
     sessions: list[RunSession] = []
-    log_format: int = LOG_FORMAT
+    log_format: int = 1
+    """Format 1's run.json has no ``log_format``; :meth:`RunFolder.begin` writes the current one."""
 
     def data(self) -> dict[str, Any]:
         """run.json as it reads: the fields it was given (those of an older format as they were)."""

@@ -96,7 +96,7 @@ def test_a_0_1_0_folder_reads_as_it_was_written(old_run: Path) -> None:
     assert [r.key for r in folder.superseded()] == [K2_OK]
 
     meta = folder.meta()
-    assert meta.log_format == LOG_FORMAT == 1  # a 0.1.0 run.json has no log_format: it is format 1
+    assert meta.log_format == 1 and LOG_FORMAT == 2  # a 0.1.0 run.json has no log_format: it is format 1
     assert meta.variants == {"Passive": "1a2e1c8fbd8b3254", "K=2": "6ca71eeb756157f8"}
     assert set(meta.variants.values()) | {"cbcc5328896b5c41"} <= set(meta.settings)  # the superseded row's too
     assert [s.ran for s in meta.sessions] == [4, 3] and meta.sessions[0].planned["new"] == 4
@@ -235,7 +235,7 @@ def test_a_report_over_rows_of_the_wrong_shape_is_an_error_not_a_traceback(
 def test_a_run_json_of_a_newer_format_or_another_shape_says_why(old_run: Path) -> None:
     meta = json.loads((old_run / RUN_META).read_text())
     (old_run / RUN_META).write_text(json.dumps({**meta, "log_format": LOG_FORMAT + 1}))
-    newer = r"run.json: written by a newer pw_ray \(log format 2; this one reads format 1 and older\): upgrade"
+    newer = r"run.json: written by a newer pw_ray \(log format 3; this one reads format 2 and older\): upgrade"
     with pytest.raises(BenchError, match=newer):
         RunFolder(old_run).meta()
     (old_run / RUN_META).write_text(json.dumps({"sessions": "yesterday"}))
