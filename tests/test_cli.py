@@ -129,3 +129,14 @@ def test_help_texts_are_plain_words_without_docstring_markup(capsys: pytest.Capt
     for parser in every:
         text = parser.format_help()
         assert "``" not in text and ":class:" not in text and ":func:" not in text, parser.prog
+
+
+def test_the_trace_flag_sets_the_trace_level() -> None:
+    from pw_ray import RunConfig
+    from pw_ray.cli import _bench_options, build_parser
+
+    args = build_parser().parse_args(["bench", "--out", "x", "--trace", "none"])
+    assert _bench_options(RunConfig(), args).bench.trace == "none"
+    assert _bench_options(RunConfig(), build_parser().parse_args(["bench", "--out", "x"])).bench.trace == "route"
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["bench", "--out", "x", "--trace", "all"])
