@@ -183,11 +183,19 @@ class WidthConfig(_Section):
 class ScheduleConfig(_Section):
     """The width schedule K_t = g(t, q)."""
 
-    kind: Literal["alternating", "fixed"] = "alternating"
+    kind: Literal["alternating", "fixed", "verifier"] = "alternating"
     """``alternating``: odd steps keep several branches (wider early), even steps keep 1;
-    ``fixed``: every step keeps ``fixed_k`` (the ablation)."""
+    ``fixed``: every step keeps ``fixed_k`` (the ablation); ``verifier``: the verifier returns
+    the subset of candidates to keep, in its order, and every one it names is kept (the authors'
+    released code, docs/search.md "Paper, released code and pw_ray")."""
     fixed_k: int = Field(3, ge=1, le=16)
     """K for ``kind: fixed`` (the paper ablates 2, 3 and 4)."""
+    verifier_k: int | None = Field(None, ge=1, le=16)
+    """For ``kind: verifier``: the verifier is told to keep this many, and at most this many of
+    its choice are kept (the released code's fixed top-K); unset, the verifier decides how many."""
+    max_keep: int | None = Field(None, ge=1)
+    """For ``kind: verifier``: keep at most this many per step whatever the reply (the verifier
+    is not told); unset, no cap, as in the released code."""
     default: WidthConfig = WidthConfig()
     """Odd-step widths for categories not listed in ``categories``."""
     categories: dict[str, WidthConfig] = Field(
@@ -201,6 +209,12 @@ class ScheduleConfig(_Section):
         }
     )
     """Odd-step widths per task category (``big_task``)."""
+
+    @model_validator(mode="after")
+    def _told_within_cap(self) -> ScheduleConfig:
+        if self.verifier_k is not None and self.max_keep is not None and self.verifier_k > self.max_keep:
+            raise ValueError(f"verifier_k={self.verifier_k} asks for more than max_keep={self.max_keep} keeps")
+        return self
 
 
 class SearchConfig(_Section):

@@ -112,10 +112,26 @@ class ActiveReply:
             raise ActionError(f"an Active reply that stops names no action, got stop with {self.action.name!r}")
 
 
+@dataclass(frozen=True)
+class Selection:
+    """A verifier's chosen subset: the ids its reply named, in its order (first = rank 1), as
+    named (unknown ids and repeats included: the search reads them), or that the reply could
+    not be read at all (``readable=False``, ``ids`` empty)."""
+
+    ids: tuple[str, ...]
+    readable: bool = True
+
+
 class Verifier(Protocol):
-    """Ranks candidates: the returned list orders every candidate id, most informative first."""
+    """Ranks candidates (``rank``: the returned list orders every candidate id, most informative
+    first) or selects among them (``select``: the ones worth keeping, best first; told ``keep``,
+    exactly that many, else as many as it judges worth keeping)."""
 
     async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]: ...
+
+    async def select(
+        self, question: Question, history: Sequence[View], candidates: Sequence[Candidate], *, keep: int | None
+    ) -> Selection: ...
 
 
 class Answerer(Protocol):

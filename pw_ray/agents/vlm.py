@@ -21,7 +21,7 @@ from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from typing import Any
 
-from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View, scoped
+from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, Selection, View, scoped
 from pw_ray.config import ProviderConfig
 from pw_ray.errors import ActionParseError, VLMRefusal, VLMResponseError
 from pw_ray.vlm.messages import Image, Prompt, Reply, extract_json
@@ -35,6 +35,12 @@ RANKING_SCHEMA = {
     "type": "object",
     "properties": {"ranking": {"type": "array", "items": {"type": "string"}}, "reasoning": {"type": "string"}},
     "required": ["ranking", "reasoning"],
+    "additionalProperties": False,
+}
+SELECTION_SCHEMA = {
+    "type": "object",
+    "properties": {"selected": {"type": "array", "items": {"type": "string"}}, "reasoning": {"type": "string"}},
+    "required": ["selected", "reasoning"],
     "additionalProperties": False,
 }
 ANSWER_SCHEMA = {
@@ -59,6 +65,11 @@ VERIFIER_SYSTEM = (
     "You are the verifier in a search over simulated worlds. Each candidate is a branch reached by "
     "acting in an exact copy of the scene. Rank the candidates by how much new, decisive evidence "
     "their images give for answering the question, most informative first."
+)
+SELECT_SYSTEM = (
+    "You are the verifier in a search over simulated worlds. Each candidate is a branch reached by "
+    "acting in an exact copy of the scene. Do not answer the question: choose which candidates are "
+    "worth exploring further, those whose images add decisive evidence the others do not, best first."
 )
 ANSWER_SYSTEM = (
     "You answer questions about a 3-D scene from the images of one exploration route (one image after "
@@ -228,21 +239,11 @@ class VLMVerifier:
         return total_ranking((reply or {}).get("ranking"), ids)
 
     async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
-        limit = self.backend.config.max_images_per_request
-        per = [1 + max(0, len(c.view.frames) - 1) for c in candidates]
-        fixed = len(history) + len(question.reference_images)
-        if fixed + sum(per) <= limit or len(candidates) <= 2:
+        chunks = self._chunks(question, history, candidates)
+        if len(chunks) == 1:
             return await self._rank_once(question, history, candidates)
         # too many images for one request: rank chunks concurrently, then the chunk winners
-        budget = max(2, limit - fixed)
-        chunks: list[list[Candidate]] = [[]]
-        used = 0
-        for c, n in zip(candidates, per, strict=True):
-            if chunks[-1] and used + n > budget:
-                chunks.append([])
-                used = 0
-            chunks[-1].append(c)
-            used += n
+        budget = max(2, self.backend.config.max_images_per_request - len(history) - len(question.reference_images))
         orders = await asyncio.gather(*(self._rank_once(question, history, chunk) for chunk in chunks))
         winners_per_chunk = max(1, budget // (2 * len(chunks)))
         by_id = {c.id: c for c in candidates}
@@ -257,14 +258,68 @@ class VLMVerifier:
         ]
         return total_ranking(final + rest, [c.id for c in candidates])
 
+    async def select(
+        self, question: Question, history: Sequence[View], candidates: Sequence[Candidate], *, keep: int | None
+    ) -> Selection:
+        # one request when the images fit; else chunks, each choosing among its own, their
+        # choices joined in chunk order (the search truncates a told K)
+        replies = await asyncio.gather(
+            *(
+                self._select_once(question, history, chunk, keep)
+                for chunk in self._chunks(question, history, candidates)
+            )
+        )
+        readable = [r for r in replies if r is not None]
+        if not readable:
+            return Selection((), readable=False)
+        return Selection(tuple(cid for ids in readable for cid in ids))
+
+    async def _select_once(
+        self, q: Question, history: Sequence[View], candidates: Sequence[Candidate], keep: int | None
+    ) -> tuple[str, ...] | None:
+        prompt = verifier_prompt(self.backend, q, history, candidates, select=True, keep=keep)
+        reply = await self.backend.ask(q.id, prompt, self.backend.config.verifier_model)
+        if reply is None:
+            return None
+        raw = reply.get("selected")
+        return tuple(str(item).strip() for item in raw) if isinstance(raw, list) else ()
+
+    def _chunks(
+        self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]
+    ) -> list[list[Candidate]]:
+        """``candidates`` split so that each request's images stay within the provider's limit."""
+        limit = self.backend.config.max_images_per_request
+        per = [1 + max(0, len(c.view.frames) - 1) for c in candidates]
+        fixed = len(history) + len(question.reference_images)
+        if fixed + sum(per) <= limit or len(candidates) <= 2:
+            return [list(candidates)]
+        budget = max(2, limit - fixed)
+        chunks: list[list[Candidate]] = [[]]
+        used = 0
+        for c, n in zip(candidates, per, strict=True):
+            if chunks[-1] and used + n > budget:
+                chunks.append([])
+                used = 0
+            chunks[-1].append(c)
+            used += n
+        return chunks
+
 
 # -- prompt builders: the question, its options, the images and executable action names only --
 
 
 def verifier_prompt(
-    backend: VLMBackend, q: Question, history: Sequence[View], candidates: Sequence[Candidate]
+    backend: VLMBackend,
+    q: Question,
+    history: Sequence[View],
+    candidates: Sequence[Candidate],
+    *,
+    select: bool = False,
+    keep: int | None = None,
 ) -> Prompt:
-    """The verifier's prompt: the history route, then each candidate's actions, frames and image."""
+    """The verifier's prompt: the history route, then each candidate's actions, frames and image;
+    it asks for a ranking of every candidate or, with ``select``, for the subset to keep (``keep``
+    of them when told)."""
     b = backend
     parts = _question_parts(q)
     for i, view in enumerate(history):
@@ -275,8 +330,16 @@ def verifier_prompt(
         for j, frame in enumerate(c.view.frames[:-1]):
             parts.append(b.image(f"candidate {c.id} frame {j + 1}", frame))
         parts.append(b.image(f"candidate {c.id}", c.view.observation))
-    parts.append('Return {"ranking": [candidate ids, most informative first], "reasoning": "..."}.')
-    return Prompt(VERIFIER_SYSTEM, tuple(parts), RANKING_SCHEMA, "ranking")
+    if not select:
+        parts.append('Return {"ranking": [candidate ids, most informative first], "reasoning": "..."}.')
+        return Prompt(VERIFIER_SYSTEM, tuple(parts), RANKING_SCHEMA, "ranking")
+    how_many = (
+        f"exactly {keep} of them (every one if fewer are offered)"
+        if keep is not None
+        else "at least one and as many as add evidence the others do not"
+    )
+    parts.append(f'Return {{"selected": [ids of the candidates to keep, best first: {how_many}], "reasoning": "..."}}.')
+    return Prompt(SELECT_SYSTEM, tuple(parts), SELECTION_SCHEMA, "selection")
 
 
 def answer_prompt(backend: VLMBackend, question: Question, route: Sequence[View], *, force: bool = False) -> Prompt:

@@ -28,7 +28,11 @@ class ParallelWorldMethod(Method):
         search = config.search
         data = search.model_dump(mode="json")
         # the schedule's unused half cannot change anything
-        unused = ("fixed_k",) if search.schedule.kind == "alternating" else ("default", "categories")
+        unused = {
+            "alternating": ("fixed_k", "verifier_k", "max_keep"),
+            "fixed": ("default", "categories", "verifier_k", "max_keep"),
+            "verifier": ("fixed_k", "default", "categories"),
+        }[search.schedule.kind]
         data["schedule"] = {k: v for k, v in data["schedule"].items() if k not in unused}
         return flatten("search", data)
 
@@ -59,5 +63,6 @@ class ParallelWorldMethod(Method):
                 chunks = math.ceil(candidates / max(2, max_images - fixed))
                 verifier.add(fixed * (chunks + 1) + candidates, rank_text, calls=chunks + 1)
             answer.add(refs + t + 1, answer_text)
-            kept = min(width(t, task.big_task, search.schedule), candidates)
+            # a verifier-selected width without a bound may keep every candidate
+            kept = min(width(t, task.big_task, search.schedule) or candidates, candidates)
         return verifier, answer

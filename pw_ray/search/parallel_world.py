@@ -20,10 +20,11 @@ import contextlib
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
-from pw_ray.agents.base import Candidate, Question
+from pw_ray.agents.base import Candidate, Question, Selection
 from pw_ray.config import SearchConfig
 from pw_ray.errors import ConfigError
 from pw_ray.search.interfaces import Agents, Pair, TaskWorld, Transition
@@ -48,6 +49,8 @@ class _Draft:
     duplicates: int
     faults: list[Fault] = field(default_factory=list)
     seconds: dict[str, float] = field(default_factory=dict)
+    fallback: Fallback | None = None
+    """Why the kept set is not the verifier's choice, for ``schedule.kind: verifier``."""
 
 
 def ordered_ids(order: Sequence[str], ids: Sequence[str]) -> list[str]:
@@ -60,6 +63,32 @@ def ordered_ids(order: Sequence[str], ids: Sequence[str]) -> list[str]:
             seen.add(cid)
             out.append(cid)
     return out + [cid for cid in ids if cid not in seen]
+
+
+Fallback = Literal["unreadable", "empty"]
+"""Why a verifier-selected step kept a fallback set: its reply could not be read, or named no
+candidate on offer."""
+
+
+def selected_ids(
+    selection: Selection, ids: Sequence[str], told: int | None, cap: int | None
+) -> tuple[list[str], Fallback | None]:
+    """The candidates a verifier-selected step keeps, and the fallback that chose them, if any.
+
+    Every id the reply names that is on offer is kept, in the reply's order (repeats once), cut
+    to ``told`` (the K the verifier was told) and to ``cap``. The released code's fallbacks: an
+    unreadable reply keeps the first ``told`` candidates offered, or the first one; a reply that
+    names none on offer keeps the first ``told``, or every candidate.
+    """
+    fallback: Fallback | None = None
+    if not selection.readable:
+        kept, fallback = list(ids[: told or 1]), "unreadable"
+    else:
+        offered = set(ids)
+        kept = [cid for cid in dict.fromkeys(selection.ids) if cid in offered]
+        if not kept:
+            kept, fallback = list(ids[:told] if told else ids), "empty"
+    return kept[:told][:cap], fallback
 
 
 class ParallelWorldSearch:
@@ -216,7 +245,15 @@ class ParallelWorldSearch:
         routes = {id(n.parent): tuple(route_views(n.parent)) for n in live if n.parent is not None}
         candidates = [Candidate(cid, n.view(), routes.get(id(n.parent), ())) for cid, n in zip(ids, live, strict=True)]
         clock3 = time.perf_counter()
-        order = ordered_ids(await self.agents.verifier.rank(question, route_views(top), candidates), ids)
+        schedule = self.config.schedule
+        fallback: Fallback | None = None
+        if schedule.kind == "verifier":
+            told = schedule.verifier_k
+            selection = await self.agents.verifier.select(question, route_views(top), candidates, keep=told)
+            order, fallback = selected_ids(selection, ids, told, schedule.max_keep)
+            k = len(order)
+        else:
+            order = ordered_ids(await self.agents.verifier.rank(question, route_views(top), candidates), ids)
         seconds["verify"] = time.perf_counter() - clock3
         for rank, cid in enumerate(order):
             live[int(cid)].rank = rank
@@ -233,7 +270,7 @@ class ParallelWorldSearch:
         for node in kept:
             node.kept = True
         seconds["total"] = time.perf_counter() - clock
-        return _Draft(t, k, children, kept, len(to_render), len(children) - len(to_render), faults, seconds)
+        return _Draft(t, k, children, kept, len(to_render), len(children) - len(to_render), faults, seconds, fallback)
 
     def _commit(
         self,
@@ -251,6 +288,10 @@ class ParallelWorldSearch:
         stats.candidates += len(draft.candidates)
         stats.duplicates_pruned += draft.duplicates
         stats.verifier_calls += 1
+        if draft.fallback == "unreadable":
+            stats.selection_unreadable += 1
+        elif draft.fallback == "empty":
+            stats.selection_empty += 1
         stats.replay_mismatches += len(draft.faults)  # every kind is a world that differed
         faults += draft.faults
         traces.append(

@@ -102,6 +102,12 @@ class Stats:
     verifier_calls: int = 0
     answer_calls: int = 0
     policy_calls: int = 0
+    selection_unreadable: int = 0
+    """Verifier-selected steps (``schedule.kind: verifier``) whose reply could not be read: they
+    kept the fallback (the first ``verifier_k`` candidates, or the first one)."""
+    selection_empty: int = 0
+    """Verifier-selected steps whose reply named no candidate on offer: they kept the first
+    ``verifier_k`` candidates, or every one."""
     speculative_cancelled: int = 0
     wall_s: float = 0.0
     model_calls: int = 0

@@ -18,7 +18,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, View
+from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, Selection, View
 from pw_ray.search.interfaces import Pair, TaskWorld, Transition
 from pw_ray.search.result import Stats
 from pw_ray.world.actions import Action
@@ -84,6 +84,15 @@ class _Verifier:
         started = time.perf_counter()
         try:
             return await self.inner.verifier.rank(question, history, candidates)
+        finally:
+            self.clock.agent_s += time.perf_counter() - started
+
+    async def select(
+        self, question: Question, history: Sequence[View], candidates: Sequence[Candidate], *, keep: int | None
+    ) -> Selection:
+        started = time.perf_counter()
+        try:
+            return await self.inner.verifier.select(question, history, candidates, keep=keep)
         finally:
             self.clock.agent_s += time.perf_counter() - started
 

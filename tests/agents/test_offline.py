@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -240,3 +241,58 @@ def test_without_depth_nothing_is_measured_and_nothing_breaks() -> None:
     assert reply.answer == "unknown" and reply.confidence == 0.0
     order = OfflineVerifier().rank_sync(q, [View((), flat)], [Candidate("a", View((Action(Kind.MOVE_UP),), child))])
     assert order == ["a"]
+
+
+def _score(cid: str, gain: int, index: int, lacking: bool = False, coverage: int = 0):  # type: ignore[no-untyped-def]
+    from pw_ray.agents.offline.verifier import _Score
+
+    return _Score(True, lacking, -(coverage + gain), index, cid, gain)
+
+
+class _Scored(OfflineVerifier):
+    """The offline verifier over scripted scores, to check its selection rule alone."""
+
+    def __init__(self, scored) -> None:  # type: ignore[no-untyped-def]
+        super().__init__()
+        self.scored = scored
+
+    def _scored(self, question, history, candidates):  # type: ignore[no-untyped-def]
+        return sorted(self.scored)
+
+
+def test_offline_selection_keeps_the_candidates_within_the_gain_ratio_of_the_best() -> None:
+    from pw_ray.agents.offline.verifier import GAIN_RATIO
+
+    q = Question.from_task(MINI[0].without_answer())
+    most = 100
+    edge = math.ceil(GAIN_RATIO * most)  # 64: the least gain within the ratio
+    scored = [_score("a", most, 0), _score("b", edge, 1), _score("c", edge - 1, 2)]
+    assert _Scored(scored).select_sync(q, [], [], None).ids == ("a", "b")
+    # the gain counts, not the route's accumulated score: in the ranking's order
+    routes = [_score("a", 10, 0, coverage=500), _score("b", most, 1), _score("c", edge, 2)]
+    assert _Scored(routes).select_sync(q, [], [], None).ids == ("b", "c")
+    # another class (a lacking measurement) is never kept beside the best, whatever its gain
+    assert _Scored([scored[0], _score("d", most, 1, lacking=True)]).select_sync(q, [], [], None).ids == ("a",)
+    # nothing new anywhere: no gain tells the candidates apart, so the best alone
+    assert _Scored([_score("a", 0, 0, coverage=5), _score("b", 0, 1)]).select_sync(q, [], [], None).ids == ("a",)
+    # told K: the ranking's first K, whatever the gains
+    assert _Scored(scored).select_sync(q, [], [], 3).ids == ("a", "b", "c")
+
+
+def test_offline_selection_is_a_subset_in_ranking_order_on_a_real_scene() -> None:
+    task = next(t for t in MINI if t.small_task == "Partial Occlusion")
+    q = Question.from_task(task.without_answer())
+    small = WorldConfig(render=RenderConfig(width=96, height=72))
+    with Simulator.for_task(task, small) as sim:
+        root = sim.reset()
+        history = [View((), root.observation)]
+        cands = [
+            Candidate(str(i), View((a,), sim.step(root.state, a).observation))
+            for i, a in enumerate(sim.actions(root.state))
+        ]
+        verifier = OfflineVerifier()
+        order = verifier.rank_sync(q, history, cands)
+        chosen = verifier.select_sync(q, history, cands, None).ids
+        assert 1 <= len(chosen) < len(cands)
+        assert list(chosen) == [cid for cid in order if cid in chosen]  # in the ranking's order
+        assert verifier.select_sync(q, history, cands, 2).ids == tuple(order[:2])

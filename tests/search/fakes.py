@@ -8,7 +8,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from pw_ray.agents.base import ActiveReply, AnswerReply, Candidate, Question, View
+from pw_ray.agents.base import ActiveReply, AnswerReply, Candidate, Question, Selection, View
 from pw_ray.search.interfaces import Agents, Pair, Transition
 from pw_ray.world.actions import Action
 from pw_ray.world.camera import CameraPose
@@ -116,11 +116,32 @@ def names(view: View) -> tuple[str, ...]:
 
 
 class ScriptedVerifier:
-    """Orders candidates by ``key(action names)`` (ascending); records what it saw."""
+    """Orders candidates by ``key(action names)`` (ascending); records what it saw.
 
-    def __init__(self, key: Callable[[tuple[str, ...]], object] | None = None) -> None:
+    ``pick`` scripts a selection (``schedule.kind: verifier``): given the candidates' action
+    names by id and the K it was told, the reply. Without it a selection is the ranking's first
+    ``keep``, or its first one.
+    """
+
+    def __init__(
+        self,
+        key: Callable[[tuple[str, ...]], object] | None = None,
+        pick: Callable[[dict[str, tuple[str, ...]], int | None], Selection] | None = None,
+    ) -> None:
         self.key = key or (lambda path: path)
+        self.pick = pick
         self.calls: list[list[tuple[str, ...]]] = []
+        self.told: list[int | None] = []
+        """The ``keep`` of each selection, in order."""
+
+    async def select(
+        self, question: Question, history: Sequence[View], candidates: Sequence[Candidate], *, keep: int | None
+    ) -> Selection:
+        self.told.append(keep)
+        order = await self.rank(question, history, candidates)
+        if self.pick is None:
+            return Selection(tuple(order[: keep or 1]))
+        return self.pick({c.id: names(c.view) for c in candidates}, keep)
 
     async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
         self.calls.append([names(c.view) for c in candidates])

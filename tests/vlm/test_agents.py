@@ -16,7 +16,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from pw_ray import ParallelWorld, load_tasks
-from pw_ray.agents.base import Candidate, Question, View
+from pw_ray.agents.base import Candidate, Question, Selection, View
 from pw_ray.agents.vlm import VLMBackend, VLMVerifier, total_ranking, vlm_agents
 from pw_ray.config import ActiveConfig, Price, ProviderConfig
 from pw_ray.search.baselines import active
@@ -103,6 +103,34 @@ def test_large_frontiers_are_ranked_in_chunks_then_merged() -> None:
     assert all(p.images <= 5 for p in prompts)
     assert len(prompts) > 3  # chunks, then the winners
     assert order[0] == "11"  # the best of the last chunk wins the final call
+
+
+def test_a_selection_is_read_as_named_and_an_unreadable_one_says_so() -> None:
+    candidates = [Candidate(str(i), View((Action(Kind.MOVE_UP),), OBS)) for i in range(3)]
+    named = Scripted('{"selected": ["2", " 0 ", "9"], "reasoning": "r"}')
+    selection = asyncio.run(VLMVerifier(VLMBackend(cfg(), named)).select(QUESTION, [], candidates, keep=None))
+    assert selection == Selection(("2", "0", "9"))  # as named: the search drops the unknown id
+    assert named.prompts[0].schema_name == "selection"
+    assert "as many as add evidence" in named.prompts[0].parts[-1]
+    told = Scripted('{"selected": "2", "reasoning": "not a list"}')
+    selection = asyncio.run(VLMVerifier(VLMBackend(cfg(), told)).select(QUESTION, [], candidates, keep=2))
+    assert selection == Selection(())  # readable, naming nothing
+    assert "exactly 2 of them" in told.prompts[0].parts[-1]
+    hopeless = Scripted("no json here")
+    selection = asyncio.run(VLMVerifier(VLMBackend(cfg(), hopeless)).select(QUESTION, [], candidates, keep=None))
+    assert selection == Selection((), readable=False)
+
+
+def test_a_large_frontier_is_selected_in_chunks_joined_in_order() -> None:
+    async def complete(prompt: Prompt, model: str) -> Reply:
+        ids = [p.split()[1].rstrip(":") for p in prompt.parts if isinstance(p, str) and p.startswith("Candidate ")]
+        return Reply(json.dumps({"selected": ids[-1:], "reasoning": "r"}), Usage(), model, images=prompt.images)
+
+    backend = VLMBackend(cfg(max_images_per_request=5), complete)
+    candidates = [Candidate(str(i), View((Action(Kind.MOVE_UP),), OBS)) for i in range(8)]
+    selection = asyncio.run(VLMVerifier(backend).select(QUESTION, [View((), OBS)], candidates, keep=None))
+    assert selection.ids == ("3", "7")  # chunks of 4 beside the history image, each its last
+    assert backend.take("q1").calls == 2
 
 
 @pytest.mark.ray

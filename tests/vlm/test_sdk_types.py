@@ -43,6 +43,8 @@ def _responder(body: Any) -> str:
     """Replies that drive every kind of request: the first answer unreadable (so a repair is
     sent), Active's second step an action not offered (so the forced choice is sent)."""
     text = "\n".join(_texts(body))
+    if '"selected"' in text:
+        return json.dumps({"selected": ["1"], "reasoning": "r"})
     if "Candidate " in text:
         return json.dumps({"ranking": ["1", "0"], "reasoning": "r"})
     if "Executable actions" in text:
@@ -63,6 +65,9 @@ async def _every_kind_of_request(provider: ProviderConfig) -> None:
         await agents.verifier.rank(
             question, history, [Candidate("0", moved), Candidate("1", View((Action(Kind.MOVE_UP),), OBS))]
         )
+        offered = [Candidate("0", moved), Candidate("1", View((Action(Kind.MOVE_UP),), OBS))]
+        for keep in (None, 1):  # the verifier-selected width, untold and told K
+            assert (await agents.verifier.select(question, history, offered, keep=keep)).ids == ("1",)
         await agents.answerer.answer(question, history)  # unreadable, then repaired
         result = await active(TASK, FakeWorld(), agents, ActiveConfig())
         assert result.forced, "Active did not end with a forced choice"

@@ -10,11 +10,13 @@ and their reasons are in docs/agents.md ("Verifier").
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
-from pw_ray.agents.base import Candidate, Question, View
+from pw_ray.agents.base import Candidate, Question, Selection, View
 from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.kinds import MEASURED_NAMES, classify, needs_interaction
@@ -23,6 +25,14 @@ from pw_ray.agents.offline.scene import Region, by_option, region, subjects
 from pw_ray.agents.perception import merge, perceive
 from pw_ray.world.actions import Kind
 from pw_ray.world.observation import Observation
+
+#: The share of the best candidate's score a candidate needs to be kept when the verifier
+#: chooses how many to keep. The score counts voxels newly observed, a coverage function
+#: (monotone and submodular), for which greedy selection -- the next-best-view planner this
+#: verifier follows -- is guaranteed only 1 - 1/e of the optimum (Nemhauser, Wolsey and Fisher,
+#: 1978): candidates within that factor of the best are ones the greedy score cannot rank
+#: apart from it with any guarantee, so all of them are kept, and the rest are not.
+GAIN_RATIO = 1 - 1 / math.e
 
 
 def route_map(
@@ -83,6 +93,22 @@ def _changed(route: Sequence[View], after: Observation, occupancy: OccupancyMap,
     return int(np.count_nonzero((shown & ~held) | (seen_free & held)))
 
 
+class _Score(NamedTuple):
+    """A candidate's place in the ranking (the fields in sort order, best first) and its gain."""
+
+    trial: bool
+    """Not a new trial on the slope (``False`` sorts first)."""
+    lacking: bool
+    """A measurement whose route has not seen every object it names."""
+    negated: int
+    """Minus the route's accumulated gain (coverage plus this candidate's gain)."""
+    offered: int
+    """Its place on offer: ties keep the offered order."""
+    cid: str
+    gain: int
+    """The voxels of the region this candidate's image adds to its route's map."""
+
+
 class OfflineVerifier:
     """Ranks candidates by the voxels of the question's region their image newly observes."""
 
@@ -92,7 +118,33 @@ class OfflineVerifier:
     async def rank(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
         return await measure(self.rank_sync, question, history, candidates)
 
+    async def select(
+        self, question: Question, history: Sequence[View], candidates: Sequence[Candidate], *, keep: int | None
+    ) -> Selection:
+        return await measure(self.select_sync, question, history, candidates, keep)
+
     def rank_sync(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[str]:
+        return [s.cid for s in self._scored(question, history, candidates)]
+
+    def select_sync(
+        self, question: Question, history: Sequence[View], candidates: Sequence[Candidate], keep: int | None
+    ) -> Selection:
+        """Told ``keep``, the ranking's first ``keep``. Untold, in the ranking's order, every
+        candidate of the best one's class (a new trial; every named object seen) whose own gain
+        (the voxels it adds to its route's map) is at least :data:`GAIN_RATIO` of the largest
+        gain in that class; the best alone when none adds anything (no view tells them apart)."""
+        scored = self._scored(question, history, candidates)
+        if keep is not None or not scored:
+            return Selection(tuple(s.cid for s in scored[:keep]))
+        best = scored[0]
+        peers = [s for s in scored if (s.trial, s.lacking) == (best.trial, best.lacking)]
+        most = max(s.gain for s in peers)
+        if most <= 0:
+            return Selection((best.cid,))
+        return Selection(tuple(s.cid for s in peers if s.gain >= GAIN_RATIO * most))
+
+    def _scored(self, question: Question, history: Sequence[View], candidates: Sequence[Candidate]) -> list[_Score]:
+        """Every candidate's score, best first."""
         cal = self.calibration
         box = shared_region(question, history, candidates, cal)
         maps: dict[tuple[int, ...], OccupancyMap] = {}
@@ -102,7 +154,7 @@ class OfflineVerifier:
         scored = []
         for index, cand in enumerate(candidates):
             route = list(cand.route) or list(history)
-            score = 0
+            score = gain = 0
             if box is not None:  # nothing seen anywhere yet: no candidate shows more than another
                 key = tuple(id(v.observation) for v in route)
                 if key not in maps:
@@ -111,16 +163,15 @@ class OfflineVerifier:
                     maps[key] = occupancy
                 occupancy = maps[key]
                 now = scan(cand.view.observation, occupancy.grid, cal)
-                score = (
-                    occupancy.coverage(surfaces=interaction)
-                    + occupancy.gain(now, surfaces=interaction)
-                    + _changed(route, cand.view.observation, occupancy, cal)
+                gain = occupancy.gain(now, surfaces=interaction) + _changed(
+                    route, cand.view.observation, occupancy, cal
                 )
+                score = occupancy.coverage(surfaces=interaction) + gain
             trial = interaction and _new_trial(question, route, cand.view)
             # a measurement is answered only once every object it names has been seen
             lacking = (
                 measurement
                 and subjects(question, merge(perceive(v.observation) for v in [*route, cand.view]), cal) is None
             )
-            scored.append((not trial, lacking, -score, index, cand.id))
-        return [cid for *_, cid in sorted(scored)]
+            scored.append(_Score(not trial, lacking, -score, index, cand.id, gain))
+        return sorted(scored)
