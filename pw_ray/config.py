@@ -226,6 +226,27 @@ class SearchConfig(_Section):
     """Stop at the first checkpoint whose confidence exceeds gamma with a valid answer."""
     schedule: ScheduleConfig = ScheduleConfig()
     """The width schedule."""
+    verifier_evidence: Literal["route+candidates", "candidates"] = "route+candidates"
+    """What the verifier is shown beside the question and its reference images:
+    ``route+candidates`` the current top route and each candidate with its own parent chain
+    (the paper's V(q, I_ref, H_{t-1}, τ_c, e(c))); ``candidates`` each candidate's action path,
+    image and frames only, no route (the released code, which leaves history out "to avoid
+    anchoring")."""
+    verifier_candidates: int = Field(0, ge=0)
+    """Offer the verifier at most this many candidates, picked evenly over the step's candidates
+    (indices round(i (N-1) / (n-1)); the last alone for 1); the rest are neither ranked nor kept.
+    The released code's ``--verifier-max-images``, which counts candidates, not their frames.
+    0 = offer every candidate (a VLM verifier then ranks or selects in chunks beyond
+    ``provider.max_images_per_request``)."""
+    answer_evidence: Literal["route", "top1-route", "all"] = "route"
+    """What the answer agent answers from: ``route`` the top route's post-action images, the start
+    view first (the paper); ``top1-route`` the top route's nodes after the start, each with its
+    action frames, and the earlier checkpoints as text (answer, confidence, conclusive), as the
+    released code's default; ``all`` every node any step kept, with frames and the earlier
+    checkpoints, capped by ``answer_images`` (the released ``all`` mode)."""
+    answer_images: int = Field(0, ge=0)
+    """For ``answer_evidence: all``: at most this many nodes, sampled evenly within each step's
+    kept nodes as the released ``--final-max-images`` does (it counts nodes); 0 = no cap."""
     replay: Literal["always", "verify", "trust"] = "trust"
     """What a kept child's state, images and actions come from: ``trust`` the exact child the
     expansion computed (one simulation per child; restores are bit-exact, so a replay would

@@ -134,13 +134,34 @@ class Verifier(Protocol):
     ) -> Selection: ...
 
 
+@dataclass(frozen=True)
+class Earlier:
+    """An earlier checkpoint, as the answer agent may be told it (``search.answer_evidence``
+    ``top1-route`` and ``all``): its step, answer, confidence and whether Valid() accepted it."""
+
+    step: int
+    answer: str
+    confidence: float
+    conclusive: bool
+
+
 class Answerer(Protocol):
     """Answers from the route's post-action observations (one per depth) and the reference images.
 
     With ``force=True`` it must pick an answer even when unsure (the baselines' final choice).
+    With ``frames=True`` the views' intermediate frames are evidence too, and ``route`` may be
+    any list of views (``search.answer_evidence``); ``earlier`` are the earlier checkpoints.
     """
 
-    async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply: ...
+    async def answer(
+        self,
+        question: Question,
+        route: Sequence[View],
+        *,
+        force: bool = False,
+        frames: bool = False,
+        earlier: Sequence[Earlier] = (),
+    ) -> AnswerReply: ...
 
 
 class ActivePolicy(Protocol):

@@ -21,7 +21,7 @@ from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from typing import Any
 
-from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, Selection, View, scoped
+from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Earlier, Question, Selection, View, scoped
 from pw_ray.config import ProviderConfig
 from pw_ray.errors import ActionParseError, VLMRefusal, VLMResponseError
 from pw_ray.vlm.messages import Image, Prompt, Reply, extract_json
@@ -342,10 +342,34 @@ def verifier_prompt(
     return Prompt(SELECT_SYSTEM, tuple(parts), SELECTION_SCHEMA, "selection")
 
 
-def answer_prompt(backend: VLMBackend, question: Question, route: Sequence[View], *, force: bool = False) -> Prompt:
-    """The answer agent's prompt: reference images, then one image per step of the route."""
+def answer_prompt(
+    backend: VLMBackend,
+    question: Question,
+    route: Sequence[View],
+    *,
+    force: bool = False,
+    frames: bool = False,
+    earlier: Sequence[Earlier] = (),
+) -> Prompt:
+    """The answer agent's prompt: reference images, then one image per step of the route; with
+    ``frames``, each view's action frames before its image (views labelled by their actions,
+    as they need not form one route); ``earlier`` checkpoints as text first."""
     parts = _question_parts(question)
-    parts += _route_parts(backend, route)
+    if earlier:
+        lines = [
+            f"step {e.step}: answer {e.answer!r}, confidence {e.confidence:.2f}, "
+            f"conclusive {'yes' if e.conclusive else 'no'}"
+            for e in earlier
+        ]
+        parts.append("Earlier checkpoints of this search:\n" + "\n".join(lines))
+    if frames:
+        for i, view in enumerate(route):
+            parts.append(f"Evidence {i + 1}: after actions {_names(view.actions) or ['(start)']}")
+            for j, frame in enumerate(view.frames[:-1]):
+                parts.append(backend.image(f"evidence {i + 1} frame {j + 1}", frame))
+            parts.append(backend.image(f"evidence {i + 1}", view.observation))
+    else:
+        parts += _route_parts(backend, route)
     ask = 'Return {"answer": "...", "confidence": 0.0-1.0, "reasoning": "..."}.'
     if force:
         ask += " You must choose one of the options now, even if unsure."
@@ -392,9 +416,18 @@ class VLMAnswerer:
     def __init__(self, backend: VLMBackend) -> None:
         self.backend = backend
 
-    async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
+    async def answer(
+        self,
+        question: Question,
+        route: Sequence[View],
+        *,
+        force: bool = False,
+        frames: bool = False,
+        earlier: Sequence[Earlier] = (),
+    ) -> AnswerReply:
         b = self.backend
-        reply = await b.ask(question.id, answer_prompt(b, question, route, force=force), b.config.answer_model)
+        prompt = answer_prompt(b, question, route, force=force, frames=frames, earlier=earlier)
+        reply = await b.ask(question.id, prompt, b.config.answer_model)
         if reply is None:
             return AnswerReply("", 0.0, "the model's reply could not be read (counted as an abstention)")
         confidence, clamped = _confidence(reply.get("confidence"))

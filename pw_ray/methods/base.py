@@ -58,6 +58,13 @@ def flatten(prefix: str, value: Any) -> dict[str, Any]:
     return {prefix: value}
 
 
+def without_added_defaults(settings: dict[str, Any], added: Mapping[str, Any]) -> dict[str, Any]:
+    """``settings`` without the keys of ``added`` while they hold the value given there: settings
+    added after rows were written, whose value there reproduces what those rows ran, so that the
+    rows keep their identity (and run again once such a setting changes)."""
+    return {k: v for k, v in settings.items() if k not in added or v != added[k]}
+
+
 class Method(ABC):
     """One way of answering a question on a world with agents."""
 

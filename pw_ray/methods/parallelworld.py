@@ -9,13 +9,22 @@ from typing import Any
 from pw_ray.agents.base import Agents
 from pw_ray.agents.vlm import ANSWER_SCHEMA, ANSWER_SYSTEM, RANKING_SCHEMA, VERIFIER_SYSTEM
 from pw_ray.config import RunConfig
-from pw_ray.methods.base import Calls, Method, flatten, prompt_tokens, reference_count
+from pw_ray.methods.base import Calls, Method, flatten, prompt_tokens, reference_count, without_added_defaults
 from pw_ray.search.interfaces import TaskWorld
 from pw_ray.search.parallel_world import ParallelWorldSearch
 from pw_ray.search.result import SolveResult
 from pw_ray.search.schedule import width
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.observation import EncodedImage
+
+#: Search settings added with the released code's profile, at the values that do what the
+#: search did before them (rows written before keep their identity).
+ADDED = {
+    "search.verifier_evidence": "route+candidates",
+    "search.verifier_candidates": 0,
+    "search.answer_evidence": "route",
+    "search.answer_images": 0,
+}
 
 
 class ParallelWorldMethod(Method):
@@ -34,7 +43,7 @@ class ParallelWorldMethod(Method):
             "verifier": ("fixed_k", "default", "categories"),
         }[search.schedule.kind]
         data["schedule"] = {k: v for k, v in data["schedule"].items() if k not in unused}
-        return flatten("search", data)
+        return without_added_defaults(flatten("search", data), ADDED)
 
     async def solve(
         self,

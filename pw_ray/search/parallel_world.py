@@ -20,11 +20,11 @@ import contextlib
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, TypeVar
 
 import numpy as np
 
-from pw_ray.agents.base import Candidate, Question, Selection
+from pw_ray.agents.base import Candidate, Earlier, Question, Selection, View
 from pw_ray.config import SearchConfig
 from pw_ray.errors import ConfigError
 from pw_ray.search.interfaces import Agents, Pair, TaskWorld, Transition
@@ -65,6 +65,8 @@ def ordered_ids(order: Sequence[str], ids: Sequence[str]) -> list[str]:
     return out + [cid for cid in ids if cid not in seen]
 
 
+T = TypeVar("T")
+
 Fallback = Literal["unreadable", "empty"]
 """Why a verifier-selected step kept a fallback set: its reply could not be read, or named no
 candidate on offer."""
@@ -91,6 +93,44 @@ def selected_ids(
     return kept[:told][:cap], fallback
 
 
+def even_sample(items: Sequence[T], n: int) -> list[T]:
+    """At most ``n`` of ``items``, spread evenly: indices round(i (N-1) / (n-1)) for i < n
+    (repeats once), the last alone for ``n == 1``; all of them when ``n`` is 0 or covers them
+    (the released code's rule for the verifier's and the answer's image caps)."""
+    if n <= 0 or len(items) <= n:
+        return list(items)
+    if n == 1:
+        return [items[-1]]
+    last = len(items) - 1
+    picked = dict.fromkeys(round(i * last / (n - 1)) for i in range(n))
+    return [items[i] for i in picked]
+
+
+#: The released code's ``all`` answer evidence: once the kept nodes carry this many action
+#: frames in all, over more than this many steps, only the last steps' nodes are shown
+#: (``HEAVY_ACTION_FRAME_THRESHOLD`` and ``HEAVY_ACTION_FRAME_STEP_WINDOW``).
+HEAVY_FRAMES, HEAVY_WINDOW = 8, 2
+
+
+def all_evidence(groups: Sequence[Sequence[Node]], cap: int) -> list[Node]:
+    """The ``all`` answer evidence: every step's kept nodes, the last :data:`HEAVY_WINDOW`
+    steps' alone when they carry :data:`HEAVY_FRAMES` frames or more, then at most ``cap`` nodes
+    (0: no cap), each step given an even share of what is left and sampled evenly within it."""
+    frames = sum(len(n.frames) for group in groups for n in group)
+    if frames >= HEAVY_FRAMES and len(groups) > HEAVY_WINDOW:
+        groups = groups[-HEAVY_WINDOW:]
+    if cap <= 0 or sum(len(g) for g in groups) <= cap:
+        return [n for group in groups for n in group]
+    out: list[Node] = []
+    left = cap
+    for i, group in enumerate(groups):
+        share = min(max(1, left // (len(groups) - i)), len(group))
+        picked = even_sample(group, share)
+        out += picked
+        left -= len(picked)
+    return out
+
+
 class ParallelWorldSearch:
     """Runs the search for one question on a :class:`TaskWorld` with the given agents."""
 
@@ -115,6 +155,8 @@ class ParallelWorldSearch:
         traces: list[StepTrace] = []
         faults: list[Fault] = []
         final: Checkpoint | None = None
+        groups: list[list[Node]] = []
+        """Each step's kept nodes, best first (the ``all`` answer evidence)."""
 
         draft = await self._draft(1, retained, top, question, world)
         t = 1
@@ -124,9 +166,13 @@ class ParallelWorldSearch:
                 no_action = not any(n.actions for n in retained)
                 stats.stop_reason = "no executable action" if no_action else "only duplicate worlds"
                 break
-            retained, top = self._commit(draft, nodes, retained, stats, traces, faults)
+            groups.append(draft.kept)
+            retained, top = self._commit(draft, nodes, retained, groups, stats, traces, faults)
             stats.steps = t
-            answer_call = asyncio.ensure_future(self.agents.answerer.answer(question, route_views(top)))
+            views, frames, earlier = self._evidence(top, groups, checkpoints)
+            answer_call = asyncio.ensure_future(
+                self.agents.answerer.answer(question, views, frames=frames, earlier=earlier)
+            )
             ahead: asyncio.Future[_Draft] | None = None
             if self.config.speculate and t < self.config.max_steps:
                 ahead = asyncio.ensure_future(self._draft(t + 1, retained, top, question, world))
@@ -154,7 +200,8 @@ class ParallelWorldSearch:
         forced = stats.stop_reason != "confident"
         if forced:
             # one final-answer rule for every method: a forced choice over the top route
-            reply = await self.agents.answerer.answer(question, route_views(top), force=True)
+            views, frames, earlier = self._evidence(top, groups, checkpoints)
+            reply = await self.agents.answerer.answer(question, views, force=True, frames=frames, earlier=earlier)
             stats.answer_calls += 1
             valid = parse_answer(blind, reply.answer) is not None
             final = Checkpoint(stats.steps, reply.answer, float(reply.confidence), valid, reply.reasoning)
@@ -195,6 +242,21 @@ class ParallelWorldSearch:
             raise ConfigError(
                 f"search.thumbnails={self.config.thumbnails} needs a world that encodes thumbnails (Needs.thumbnail)"
             )
+
+    def _evidence(
+        self, top: Node, groups: Sequence[Sequence[Node]], checkpoints: Sequence[Checkpoint]
+    ) -> tuple[list[View], bool, tuple[Earlier, ...]]:
+        """What the answer agent answers from (``search.answer_evidence``): the views, whether
+        their frames are evidence, and the earlier checkpoints it is told."""
+        mode = self.config.answer_evidence
+        if mode == "route":
+            return route_views(top), False, ()
+        earlier = tuple(Earlier(c.step, c.answer, c.confidence, c.valid) for c in checkpoints)
+        if mode == "top1-route":
+            # the start view only while nothing else is on the route (a root with no action)
+            route = [n for n in top.route() if n.depth >= 1] or [top]
+            return [n.view() for n in route], True, earlier
+        return [n.view() for n in all_evidence(groups, self.config.answer_images) or [top]], True, earlier
 
     def _thumbnail(self, node: Node) -> None:
         if self.config.thumbnails and node.observation is not None:
@@ -240,20 +302,29 @@ class ParallelWorldSearch:
                 faults.append(Fault("probe mismatch", t, _name(child)))
             _take(child, exp)
         live = [children[i] for i in to_render]
-        ids = [str(i) for i in range(len(live))]
-        # each candidate is judged against its own parent chain, not only the top route
-        routes = {id(n.parent): tuple(route_views(n.parent)) for n in live if n.parent is not None}
-        candidates = [Candidate(cid, n.view(), routes.get(id(n.parent), ())) for cid, n in zip(ids, live, strict=True)]
+        # the candidates offered (all, or an even sample), under their index among ``live``
+        ids = even_sample([str(i) for i in range(len(live))], self.config.verifier_candidates)
+        offered = [live[int(cid)] for cid in ids]
+        if self.config.verifier_evidence == "candidates":
+            history: list[View] = []
+            candidates = [Candidate(cid, n.view()) for cid, n in zip(ids, offered, strict=True)]
+        else:
+            history = route_views(top)
+            # each candidate is judged against its own parent chain, not only the top route
+            routes = {id(n.parent): tuple(route_views(n.parent)) for n in offered if n.parent is not None}
+            candidates = [
+                Candidate(cid, n.view(), routes.get(id(n.parent), ())) for cid, n in zip(ids, offered, strict=True)
+            ]
         clock3 = time.perf_counter()
         schedule = self.config.schedule
         fallback: Fallback | None = None
         if schedule.kind == "verifier":
             told = schedule.verifier_k
-            selection = await self.agents.verifier.select(question, route_views(top), candidates, keep=told)
+            selection = await self.agents.verifier.select(question, history, candidates, keep=told)
             order, fallback = selected_ids(selection, ids, told, schedule.max_keep)
             k = len(order)
         else:
-            order = ordered_ids(await self.agents.verifier.rank(question, route_views(top), candidates), ids)
+            order = ordered_ids(await self.agents.verifier.rank(question, history, candidates), ids)
         seconds["verify"] = time.perf_counter() - clock3
         for rank, cid in enumerate(order):
             live[int(cid)].rank = rank
@@ -277,6 +348,7 @@ class ParallelWorldSearch:
         draft: _Draft,
         nodes: list[Node],
         previous: Sequence[Node],
+        groups: Sequence[Sequence[Node]],
         stats: Stats,
         traces: list[StepTrace],
         faults: list[Fault],
@@ -305,10 +377,14 @@ class ParallelWorldSearch:
                 draft.seconds,
             )
         )
-        # the driver keeps images only along the retained routes
+        # the driver keeps images only along the retained routes, and every kept node's for the
+        # ``all`` answer evidence; frames only where the answer evidence shows them
         keep = {id(n) for leaf in draft.kept for n in leaf.route()}
+        if self.config.answer_evidence == "all":
+            keep |= {id(n) for group in groups for n in group}
         for node in (*draft.candidates, *previous):
-            node.frames = ()
+            if self.config.answer_evidence == "route" or id(node) not in keep:
+                node.frames = ()
             if id(node) not in keep:
                 node.release()
         return list(draft.kept), draft.kept[0]

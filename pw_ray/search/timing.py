@@ -18,7 +18,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Question, Selection, View
+from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Earlier, Question, Selection, View
 from pw_ray.search.interfaces import Pair, TaskWorld, Transition
 from pw_ray.search.result import Stats
 from pw_ray.world.actions import Action
@@ -101,10 +101,18 @@ class _Answerer:
     def __init__(self, inner: Agents, clock: Clock) -> None:
         self.inner, self.clock = inner, clock
 
-    async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
+    async def answer(
+        self,
+        question: Question,
+        route: Sequence[View],
+        *,
+        force: bool = False,
+        frames: bool = False,
+        earlier: Sequence[Earlier] = (),
+    ) -> AnswerReply:
         started = time.perf_counter()
         try:
-            return await self.inner.answerer.answer(question, route, force=force)
+            return await self.inner.answerer.answer(question, route, force=force, frames=frames, earlier=earlier)
         finally:
             self.clock.agent_s += time.perf_counter() - started
 

@@ -8,7 +8,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from pw_ray.agents.base import ActiveReply, AnswerReply, Candidate, Question, Selection, View
+from pw_ray.agents.base import ActiveReply, AnswerReply, Candidate, Earlier, Question, Selection, View
 from pw_ray.search.interfaces import Agents, Pair, Transition
 from pw_ray.world.actions import Action
 from pw_ray.world.camera import CameraPose
@@ -51,9 +51,16 @@ class FakeWorld:
     """States are 'root/a/b' paths of action names; ``actions_of`` scripts A(ξ) by name."""
 
     def __init__(
-        self, actions_of: Callable[[tuple[str, ...]], list[str]] | None = None, delay: float = 0.0, thumbnail: int = 0
+        self,
+        actions_of: Callable[[tuple[str, ...]], list[str]] | None = None,
+        delay: float = 0.0,
+        thumbnail: int = 0,
+        frames: dict[str, int] | None = None,
     ) -> None:
         self.actions_of = actions_of or (lambda path: [A, B, C])
+        self.frames = frames or {}
+        """Action name -> how many frames its children carry (the last is the observation), as a
+        physical action's do."""
         self.delay = delay
         self.thumbnail = thumbnail
         self.expand_calls: list[list[Pair]] = []
@@ -98,9 +105,16 @@ class FakeWorld:
             if self.plant_on_render == path and times == 1:
                 child = child + b"?"  # the rendered child differs from its probe
             self._renders += 1
+            seen = image(path, self.thumbnail)
+            frames = tuple(image((*path, f"frame {i}")) for i in range(self.frames.get(a.name, 0) - 1))
             out.append(
                 Transition(
-                    child, "/".join(canonical(path)), self._actions(child), image(path, self.thumbnail), action=a
+                    child,
+                    "/".join(canonical(path)),
+                    self._actions(child),
+                    seen,
+                    action=a,
+                    frames=(*frames, seen) if a.name in self.frames else (),
                 )
             )
         return out
@@ -157,12 +171,25 @@ class ScriptedAnswerer:
         self.routes: list[list[tuple[str, ...]]] = []
         self.forces: list[bool] = []
         """``force`` of each call, in order."""
+        self.frames: list[bool] = []
+        self.earlier: list[list[Earlier]] = []
+        """``frames`` and ``earlier`` of each call, in order."""
 
-    async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
+    async def answer(
+        self,
+        question: Question,
+        route: Sequence[View],
+        *,
+        force: bool = False,
+        frames: bool = False,
+        earlier: Sequence[Earlier] = (),
+    ) -> AnswerReply:
         if self.delay:
             await asyncio.sleep(self.delay)
         self.routes.append([names(v) for v in route])
         self.forces.append(force)
+        self.frames.append(frames)
+        self.earlier.append(list(earlier))
         answer, confidence = self.script[min(len(self.routes), len(self.script)) - 1]
         return AnswerReply(answer, confidence, "scripted")
 

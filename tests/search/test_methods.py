@@ -48,6 +48,21 @@ def test_widths_and_settings_follow_the_method() -> None:
     assert pw["search.schedule.fixed_k"] == 2 and not any(k.startswith("search.schedule.default") for k in pw)
 
 
+def test_settings_added_later_are_identity_only_once_they_change() -> None:
+    from pw_ray.methods.parallelworld import ADDED
+
+    config = RunConfig()
+    paper = METHODS["parallelworld"].settings(config)
+    assert not set(ADDED) & set(paper)  # rows written before these settings keep their identity
+    assert all(SearchConfig.model_fields[k.split(".")[1]].default == v for k, v in ADDED.items())
+    for key, value in {"answer_evidence": "all", "verifier_candidates": 4}.items():
+        changed = config.model_copy(update={"search": SearchConfig(**{key: value})})
+        assert METHODS["parallelworld"].settings(changed)[f"search.{key}"] == value
+    chosen = SearchConfig(schedule=ScheduleConfig(kind="verifier", verifier_k=2))
+    pw = METHODS["parallelworld"].settings(config.model_copy(update={"search": chosen}))
+    assert pw["search.schedule.verifier_k"] == 2 and "search.schedule.fixed_k" not in pw
+
+
 @pytest.mark.parametrize("name", list(METHODS))
 def test_each_method_solves_through_the_registry(name: str) -> None:
     config = RunConfig.from_dict({"search": {"max_steps": 2}, "active": {"max_steps": 2}})

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from pw_ray.agents.base import AnswerReply, Question, View
+from pw_ray.agents.base import AnswerReply, Earlier, Question, View
 from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.handlers import HANDLERS, UNKNOWN, Evidence, guess
@@ -17,7 +17,17 @@ class OfflineAnswerer:
     def __init__(self, calibration: Calibration = CALIBRATION) -> None:
         self.calibration = calibration
 
-    async def answer(self, question: Question, route: Sequence[View], *, force: bool = False) -> AnswerReply:
+    async def answer(
+        self,
+        question: Question,
+        route: Sequence[View],
+        *,
+        force: bool = False,
+        frames: bool = False,
+        earlier: Sequence[Earlier] = (),
+    ) -> AnswerReply:
+        # it measures images only: frames are never rendered for it (Needs.frames is off), and
+        # earlier checkpoints are a model's text, which perception does not read
         # CPU work in a thread, so the search's simulator calls overlap with it
         return await measure(self.answer_sync, question, route, force=force)
 
