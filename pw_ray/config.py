@@ -247,6 +247,12 @@ class SearchConfig(_Section):
     answer_images: int = Field(0, ge=0)
     """For ``answer_evidence: all``: at most this many nodes, sampled evenly within each step's
     kept nodes as the released ``--final-max-images`` does (it counts nodes); 0 = no cap."""
+    final_choice: Literal["extra", "last checkpoint"] = "extra"
+    """How a search that reaches L without a valid answer above gamma ends: ``extra`` asks the
+    answer agent once more, for a forced choice (pw_ray's one rule for every method);
+    ``last checkpoint`` asks the checkpoint at L itself as the forced choice and takes it as
+    final, with no call after it (the released code). A search that ends before L (no action
+    left, only duplicate worlds) asks the extra forced call either way."""
     replay: Literal["always", "verify", "trust"] = "trust"
     """What a kept child's state, images and actions come from: ``trust`` the exact child the
     expansion computed (one simulation per child; restores are bit-exact, so a replay would

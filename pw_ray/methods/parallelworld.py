@@ -24,6 +24,7 @@ ADDED = {
     "search.verifier_candidates": 0,
     "search.answer_evidence": "route",
     "search.answer_images": 0,
+    "search.final_choice": "extra",
 }
 
 

@@ -32,7 +32,7 @@ from pw_ray.search.result import Checkpoint, Fault, SolveResult, Stats, StepTrac
 from pw_ray.search.schedule import width
 from pw_ray.search.tree import Node, route_views
 from pw_ray.tasks.answers import parse_answer
-from pw_ray.tasks.records import TaskRecord
+from pw_ray.tasks.records import TaskRecord, forced_every_checkpoint
 from pw_ray.world.actions import Action
 from pw_ray.world.observation import EncodedImage, Observation
 
@@ -155,6 +155,9 @@ class ParallelWorldSearch:
         traces: list[StepTrace] = []
         faults: list[Fault] = []
         final: Checkpoint | None = None
+        final_forced = False
+        """Whether the final answer's call was a forced choice."""
+        always_forced = forced_every_checkpoint(task)
         groups: list[list[Node]] = []
         """Each step's kept nodes, best first (the ``all`` answer evidence)."""
 
@@ -170,8 +173,10 @@ class ParallelWorldSearch:
             retained, top = self._commit(draft, nodes, retained, groups, stats, traces, faults)
             stats.steps = t
             views, frames, earlier = self._evidence(top, groups, checkpoints)
+            last = t >= self.config.max_steps
+            force = always_forced or (last and self.config.final_choice == "last checkpoint")
             answer_call = asyncio.ensure_future(
-                self.agents.answerer.answer(question, views, frames=frames, earlier=earlier)
+                self.agents.answerer.answer(question, views, force=force, frames=frames, earlier=earlier)
             )
             ahead: asyncio.Future[_Draft] | None = None
             if self.config.speculate and t < self.config.max_steps:
@@ -185,20 +190,24 @@ class ParallelWorldSearch:
             parsed = parse_answer(blind, reply.answer)
             final = Checkpoint(t, reply.answer, float(reply.confidence), parsed is not None, reply.reasoning)
             checkpoints.append(final)
+            final_forced = force
             if parsed is not None and reply.confidence > self.config.gamma:
                 stats.stop_reason = "confident"
                 if ahead is not None:
                     await _cancel(ahead)
                     stats.speculative_cancelled += 1
                 break
-            if t >= self.config.max_steps:
+            if last:
                 stats.stop_reason = "budget"
                 break
             draft = await ahead if ahead is not None else await self._draft(t + 1, retained, top, question, world)
             t += 1
 
-        forced = stats.stop_reason != "confident"
-        if forced:
+        # the released code's last checkpoint is its forced choice: no call after it
+        answered = stats.stop_reason == "confident" or (
+            stats.stop_reason == "budget" and self.config.final_choice == "last checkpoint"
+        )
+        if not answered:
             # one final-answer rule for every method: a forced choice over the top route
             views, frames, earlier = self._evidence(top, groups, checkpoints)
             reply = await self.agents.answerer.answer(question, views, force=True, frames=frames, earlier=earlier)
@@ -206,6 +215,7 @@ class ParallelWorldSearch:
             valid = parse_answer(blind, reply.answer) is not None
             final = Checkpoint(stats.steps, reply.answer, float(reply.confidence), valid, reply.reasoning)
             checkpoints.append(final)
+            final_forced = True
         assert final is not None
         stats.renders = world.renders
         stats.wall_s = time.perf_counter() - started
@@ -229,7 +239,7 @@ class ParallelWorldSearch:
             if self.config.route_images
             else [],
             thumbnails={n.id: n.thumbnail for n in nodes if n.thumbnail},
-            forced=forced,
+            forced=final_forced,
         )
 
     def _check_images(self, root: Transition) -> None:

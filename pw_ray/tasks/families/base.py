@@ -12,12 +12,12 @@ import hashlib
 import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
 from pw_ray.tasks.families.routes import CAMERA_BOUNDS, START_CAMERA
-from pw_ray.tasks.records import TaskRecord
+from pw_ray.tasks.records import FORCED_EVERY_CHECKPOINT, TaskRecord
 
 #: How a family's answer is given: yes or no, one of the options, a whole number, or the options
 #: in an order.
@@ -98,8 +98,10 @@ class Family:
     extra_inputs: tuple[str, ...] = ()
     """What agents are given besides the question and the views (e.g. reference images)."""
     forced_every_checkpoint: bool = False
-    """Whether every checkpoint answer is a forced choice (none is yet: only the last one, at the
-    step budget, as for every family)."""
+    """Whether every checkpoint answer is a forced choice, as the released code asks of its
+    occlusion questions (none is yet: only the last one, at the step budget, as for every
+    family). A family that sets it writes ``metadata.forced_every_checkpoint: true`` into its
+    records, which the search reads; the others' records do not carry the key."""
 
     @property
     def key(self) -> tuple[str, str]:
@@ -122,6 +124,9 @@ class Family:
             "camera": START_CAMERA,
             "camera_bounds": CAMERA_BOUNDS,
         }
+        metadata: dict[str, Any] = {"generator": self.slug, "tier": self.tier, "seed": seed, "mujoco": mujoco}
+        if self.forced_every_checkpoint:  # only then: the other records keep their bytes
+            metadata[FORCED_EVERY_CHECKPOINT] = True
         raw = {
             "id": f"{self.slug}-{index:03d}",
             "big_task": self.category,
@@ -133,6 +138,6 @@ class Family:
             "answer": draft.answer,
             "answer_type": ANSWER_TYPES[self.answer_form],
             "options": draft.options,
-            "metadata": {"generator": self.slug, "tier": self.tier, "seed": seed, "mujoco": mujoco},
+            "metadata": metadata,
         }
         return Instance(TaskRecord.from_record(raw, where=f"builtin:{self.slug}"), draft.witness)
