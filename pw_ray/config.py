@@ -282,6 +282,22 @@ class ActiveConfig(_Section):
     """Do not stop on confidence before this many steps."""
     threshold: float = Field(0.8, ge=0, le=1)
     """Stop once confidence reaches this (after ``min_steps``)."""
+    view_window: int = Field(0, ge=0)
+    """Show the policy, and its forced choice, the current view and at most this many views
+    before it, with its earlier replies (answer, confidence, whether valid) as text; 0 = every
+    view and no text (the paper's history). The released baseline shows the last 5."""
+    invalid_action: Literal["end", "default move"] = "end"
+    """A reply naming no action it was offered: ``end`` the run (stop reason ``invalid action``);
+    ``default move`` take ``move_forward`` instead and go on, as the released baseline does with
+    a reply it cannot read (the run ends where ``move_forward`` is not executable)."""
+    force: Literal["unconfident", "abstained"] = "unconfident"
+    """When the run ends with a forced choice: ``unconfident`` unless its last reply is valid and
+    reached ``threshold`` (pw_ray's one rule for every method); ``abstained`` only when no reply
+    of the run was valid, the final answer otherwise being the latest valid one (the released
+    baseline, which forces only "not sure")."""
+    passive_forced: bool = False
+    """Passive asks one forced-choice prompt and takes it (the released passive baseline), instead
+    of an answer followed by a forced choice when it is below ``threshold``."""
 
 
 class PoolConfig(_Section):

@@ -166,9 +166,12 @@ class Answerer(Protocol):
 
 class ActivePolicy(Protocol):
     """Chooses one of ``actions`` (those executable now), or stops, from the current observation
-    and the history (no lookahead)."""
+    and the history (no lookahead); ``earlier`` are its earlier replies, told as text when the
+    history it is shown is a window of its views (``active.view_window``)."""
 
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply: ...
+    async def act(
+        self, question: Question, history: Sequence[View], actions: Sequence[Action], *, earlier: Sequence[Earlier] = ()
+    ) -> ActiveReply: ...
 
 
 @dataclass(frozen=True)

@@ -354,14 +354,7 @@ def answer_prompt(
     """The answer agent's prompt: reference images, then one image per step of the route; with
     ``frames``, each view's action frames before its image (views labelled by their actions,
     as they need not form one route); ``earlier`` checkpoints as text first."""
-    parts = _question_parts(question)
-    if earlier:
-        lines = [
-            f"step {e.step}: answer {e.answer!r}, confidence {e.confidence:.2f}, "
-            f"conclusive {'yes' if e.conclusive else 'no'}"
-            for e in earlier
-        ]
-        parts.append("Earlier checkpoints of this search:\n" + "\n".join(lines))
+    parts = [*_question_parts(question), *_earlier_parts(earlier)]
     if frames:
         for i, view in enumerate(route):
             parts.append(f"Evidence {i + 1}: after actions {_names(view.actions) or ['(start)']}")
@@ -378,13 +371,29 @@ def answer_prompt(
 
 
 def active_prompt(
-    backend: VLMBackend, question: Question, history: Sequence[View], actions: Sequence[Action]
+    backend: VLMBackend,
+    question: Question,
+    history: Sequence[View],
+    actions: Sequence[Action],
+    earlier: Sequence[Earlier] = (),
 ) -> Prompt:
-    """The Active policy's prompt: its history and the actions executable now."""
-    parts = [*_question_parts(question), *_route_parts(backend, history)]
+    """The Active policy's prompt: its earlier replies as text (when told), its history and the
+    actions executable now."""
+    parts = [*_question_parts(question), *_earlier_parts(earlier), *_route_parts(backend, history)]
     parts.append("Executable actions: " + "; ".join(_names(actions)) + f"; {STOP}")
     parts.append('Return {"action": "...", "reasoning": "...", "answer": "...", "confidence": 0.0-1.0}.')
     return Prompt(ACTIVE_SYSTEM, tuple(parts), ACTIVE_SCHEMA, "step")
+
+
+def _earlier_parts(earlier: Sequence[Earlier]) -> list[str | Image]:
+    """Earlier checkpoints as one text part (none when there are none)."""
+    if not earlier:
+        return []
+    lines = [
+        f"step {e.step}: answer {e.answer!r}, confidence {e.confidence:.2f}, conclusive {'yes' if e.conclusive else 'no'}"
+        for e in earlier
+    ]
+    return ["Earlier answers:\n" + "\n".join(lines)]
 
 
 def _route_parts(backend: VLMBackend, views: Sequence[View]) -> list[str | Image]:
@@ -441,9 +450,11 @@ class VLMActivePolicy:
     def __init__(self, backend: VLMBackend) -> None:
         self.backend = backend
 
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
+    async def act(
+        self, question: Question, history: Sequence[View], actions: Sequence[Action], *, earlier: Sequence[Earlier] = ()
+    ) -> ActiveReply:
         b = self.backend
-        reply = await b.ask(question.id, active_prompt(b, question, history, actions), b.config.answer_model)
+        reply = await b.ask(question.id, active_prompt(b, question, history, actions, earlier), b.config.answer_model)
         if reply is None:
             return ActiveReply(None, "the model's reply could not be read", "", 0.0, stop=True)
         confidence, clamped = _confidence(reply.get("confidence"))

@@ -8,12 +8,16 @@ from typing import Any
 from pw_ray.agents.base import Agents
 from pw_ray.agents.vlm import ACTIVE_SCHEMA, ACTIVE_SYSTEM, ANSWER_SCHEMA, ANSWER_SYSTEM
 from pw_ray.config import RunConfig
-from pw_ray.methods.base import Calls, Method, flatten, prompt_tokens, reference_count
+from pw_ray.methods.base import Calls, Method, flatten, prompt_tokens, reference_count, without_added_defaults
 from pw_ray.search.baselines import active
 from pw_ray.search.interfaces import TaskWorld
 from pw_ray.search.result import SolveResult
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.observation import EncodedImage
+
+#: Active settings added with the released code's profile, at the values that do what Active did
+#: before them (rows written before keep their identity).
+ADDED = {"active.view_window": 0, "active.invalid_action": "end", "active.force": "unconfident"}
 
 
 class ActiveMethod(Method):
@@ -21,7 +25,9 @@ class ActiveMethod(Method):
     label = "Active"
 
     def settings(self, config: RunConfig) -> dict[str, Any]:
-        return flatten("active", config.active.model_dump(mode="json"))
+        settings = flatten("active", config.active.model_dump(mode="json"))
+        settings.pop("active.passive_forced")  # Passive's
+        return without_added_defaults(settings, ADDED)
 
     async def solve(
         self,

@@ -21,7 +21,10 @@ class PassiveMethod(Method):
     label = "Passive"
 
     def settings(self, config: RunConfig) -> dict[str, Any]:
-        # Passive forces a final choice when its one answer is below the Active threshold
+        # Passive forces a final choice when its one answer is below the Active threshold, or
+        # asks only the forced choice (then the threshold changes nothing)
+        if config.active.passive_forced:
+            return {"active.passive_forced": True}
         return {"active.threshold": config.active.threshold}
 
     async def solve(

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 
-from pw_ray.agents.base import Question, View
+from pw_ray.agents.base import Earlier, Question, View
 from pw_ray.config import ActiveConfig
 from pw_ray.errors import ConfigError
 from pw_ray.search.interfaces import Agents, TaskWorld
@@ -20,6 +20,10 @@ from pw_ray.tasks.answers import parse_answer
 from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.actions import Action
 from pw_ray.world.observation import EncodedImage
+
+#: The move an Active run with ``invalid_action: default move`` takes for a reply naming no
+#: executable action: the released baseline's fallback action.
+DEFAULT_MOVE = Action.parse("move_forward")
 
 
 def _result(
@@ -58,10 +62,16 @@ def _encoded(view: View) -> bytes:
 
 
 async def _final_choice(
-    question: Question, blind: TaskRecord, agents: Agents, views: list[View], last: Checkpoint, stats: Stats
+    question: Question,
+    blind: TaskRecord,
+    agents: Agents,
+    views: list[View],
+    last: Checkpoint,
+    stats: Stats,
+    earlier: Sequence[Earlier] = (),
 ) -> Checkpoint:
     """The forced final choice over ``views`` (ESI-Bench's force-final-choice)."""
-    reply = await agents.answerer.answer(question, views, force=True)
+    reply = await agents.answerer.answer(question, views, force=True, earlier=earlier)
     stats.answer_calls += 1
     valid = parse_answer(blind, reply.answer) is not None
     return Checkpoint(last.step, reply.answer, float(reply.confidence), valid, reply.reasoning)
@@ -85,6 +95,14 @@ async def passive(
     root = await world.reset()
     assert root.observation is not None, "reset renders the start view"
     views = [View((), root.observation)]
+    if config.passive_forced:
+        # the released passive baseline: one forced-choice prompt, taken as it is
+        reply = await agents.answerer.answer(question, views, force=True)
+        valid = parse_answer(blind, reply.answer) is not None
+        final = Checkpoint(0, reply.answer, float(reply.confidence), valid, reply.reasoning)
+        stats = Stats(steps=0, stop_reason="single view", answer_calls=1, renders=world.renders)
+        stats.wall_s = time.perf_counter() - started
+        return _result(task, "passive", final, [], stats, [final], views if images else None, forced=True)
     reply = await agents.answerer.answer(question, views)
     valid = parse_answer(blind, reply.answer) is not None
     final = Checkpoint(0, reply.answer, float(reply.confidence), valid, reply.reasoning)
@@ -125,8 +143,18 @@ async def active(
     state, actions = root.state, root.actions
     checkpoints: list[Checkpoint] = []
     taken: list[Action] = []
+    window = config.view_window
+
+    def shown() -> list[View]:
+        """The views the policy is shown: all, or the current one and ``window`` before it."""
+        return history[-(window + 1) :] if window else history
+
+    def told() -> tuple[Earlier, ...]:
+        """Its earlier replies, told as text where the views are a window."""
+        return tuple(Earlier(c.step, c.answer, c.confidence, c.valid) for c in checkpoints) if window else ()
+
     for step in range(config.max_steps + 1):
-        reply = await agents.policy.act(question, history, actions)
+        reply = await agents.policy.act(question, shown(), actions, earlier=told())
         stats.policy_calls += 1
         valid = parse_answer(blind, reply.answer) is not None
         checkpoint = Checkpoint(step, reply.answer, float(reply.confidence), valid, reply.reasoning)
@@ -140,22 +168,33 @@ async def active(
         if step == config.max_steps:
             stats.stop_reason = "budget"
             break
-        if reply.action is None or reply.action not in actions:
-            # a policy that found its own reply invalid (no action) has said why in its reasoning
-            stats.stop_reason = "invalid action"
-            if reply.action is not None:
-                checkpoint.reasoning += f" [{reply.action.name!r} is not one of the executable actions]"
-            break
-        (child,) = await world.expand([(state, reply.action)])
+        action = reply.action
+        if action is None or action not in actions:
+            if config.invalid_action == "default move" and DEFAULT_MOVE in actions:
+                checkpoint.reasoning += f" [no executable action named: {DEFAULT_MOVE.name} instead]"
+                action = DEFAULT_MOVE
+            else:
+                # a policy that found its own reply invalid (no action) has said why in its reasoning
+                stats.stop_reason = "invalid action"
+                if action is not None:
+                    checkpoint.reasoning += f" [{action.name!r} is not one of the executable actions]"
+                break
+        (child,) = await world.expand([(state, action)])
         assert child.observation is not None, "expand renders"
-        taken.append(reply.action)
+        taken.append(action)
         history.append(View(tuple(taken), child.observation, child.frames))
         state, actions = child.state, child.actions
         stats.steps = step + 1
     final = checkpoints[-1]
-    forced = not (final.valid and final.confidence >= config.threshold)
+    if config.force == "abstained":
+        # the released rule: the latest valid answer of the run stands, whatever its confidence
+        answered = [c for c in checkpoints if c.valid]
+        forced = not answered
+        final = answered[-1] if answered else final
+    else:
+        forced = not (final.valid and final.confidence >= config.threshold)
     if forced:
-        final = await _final_choice(question, blind, agents, history, final, stats)
+        final = await _final_choice(question, blind, agents, shown(), final, stats, told())
         checkpoints.append(final)
     stats.renders = world.renders
     stats.wall_s = time.perf_counter() - started

@@ -121,10 +121,12 @@ class _Policy:
     def __init__(self, inner: Agents, clock: Clock) -> None:
         self.inner, self.clock = inner, clock
 
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
+    async def act(
+        self, question: Question, history: Sequence[View], actions: Sequence[Action], *, earlier: Sequence[Earlier] = ()
+    ) -> ActiveReply:
         started = time.perf_counter()
         try:
-            return await self.inner.policy.act(question, history, actions)
+            return await self.inner.policy.act(question, history, actions, earlier=earlier)
         finally:
             self.clock.agent_s += time.perf_counter() - started
 

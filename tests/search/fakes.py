@@ -201,11 +201,18 @@ class ScriptedPolicy:
         self.moves = list(moves)
         self.calls = 0
         self.offered: list[list[str]] = []
+        self.histories: list[list[tuple[str, ...]]] = []
+        self.earlier: list[list[Earlier]] = []
+        """The views (by action names) and earlier replies of each call."""
 
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
+    async def act(
+        self, question: Question, history: Sequence[View], actions: Sequence[Action], *, earlier: Sequence[Earlier] = ()
+    ) -> ActiveReply:
         self.calls += 1
         assert all(isinstance(a, Action) for a in actions), actions
         self.offered.append([a.name for a in actions])
+        self.histories.append([names(v) for v in history])
+        self.earlier.append(list(earlier))
         return self.moves[min(self.calls, len(self.moves)) - 1]
 
 

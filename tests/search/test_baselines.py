@@ -14,7 +14,7 @@ from pw_ray.tasks.answers import score
 from pw_ray.world.actions import Action
 
 from .fakes import A, B, C, FakeWorld, ScriptedAnswerer, ScriptedPolicy, ScriptedVerifier, agents
-from .test_parallel_world import TASK
+from .test_parallel_world import LOW, TASK
 
 
 def move(action: str, answer: str = "unknown", confidence: float = 0.0) -> ActiveReply:
@@ -92,3 +92,73 @@ def test_active_ends_on_an_action_it_was_not_offered_and_says_which() -> None:
 def test_a_reply_that_stops_names_no_action() -> None:
     with pytest.raises(ActionError, match="stops names no action"):
         ActiveReply(Action.parse(A), "", "x", 0.0, stop=True)
+
+
+# -- the released baselines' options ---------------------------------------------------------
+
+
+def _moves(*names: str, answer: str = "unknown", confidence: float = 0.1) -> list[ActiveReply]:
+    return [ActiveReply(Action.parse(n), "r", answer, confidence) for n in names]
+
+
+def test_the_view_window_shows_the_current_view_and_the_last_ones_with_earlier_replies_as_text() -> None:
+    policy = ScriptedPolicy(_moves(A, A, A, A))
+    answerer = ScriptedAnswerer([("pencil", 0.0)])
+    config = ActiveConfig(max_steps=4, view_window=2)
+    result = asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, policy), config))
+    assert [len(h) for h in policy.histories] == [1, 2, 3, 3, 3]
+    assert policy.histories[-1] == [(A, A), (A, A, A), (A, A, A, A)]
+    assert [len(e) for e in policy.earlier] == [0, 1, 2, 3, 4]
+    assert answerer.routes == [policy.histories[-1]] and result.forced  # the forced choice sees the window
+    plain = ScriptedPolicy(_moves(A))
+    asyncio.run(active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, plain), ActiveConfig(max_steps=3)))
+    assert [len(h) for h in plain.histories] == [1, 2, 3, 4] and plain.earlier == [[]] * 4
+
+
+def test_an_invalid_action_takes_the_default_move_instead_of_ending() -> None:
+    invalid = [ActiveReply(None, "named a wall", "unknown", 0.1), *_moves(B)]
+    policy = ScriptedPolicy(invalid)
+    config = ActiveConfig(max_steps=3, invalid_action="default move")
+    world = FakeWorld(lambda path: [A, B])  # B is move_forward
+    result = asyncio.run(active(TASK, world, agents(ScriptedVerifier(), ScriptedAnswerer(LOW), policy), config))
+    assert result.route[0] == "move_forward" and result.stats.stop_reason == "budget"
+    assert "move_forward instead" in result.checkpoints[0].reasoning
+    # where the default move is not executable, the run ends as before
+    ended = asyncio.run(
+        active(
+            TASK,
+            FakeWorld(lambda path: [A, C]),
+            agents(ScriptedVerifier(), ScriptedAnswerer(LOW), ScriptedPolicy(invalid)),
+            config,
+        )
+    )
+    assert ended.stats.stop_reason == "invalid action"
+
+
+def test_abstained_forcing_keeps_the_latest_valid_answer_and_forces_only_when_there_is_none() -> None:
+    replies = [*_moves(A, answer="straw", confidence=0.2), *_moves(A, answer="unknown")]
+    answerer = ScriptedAnswerer([("pencil", 0.0)])
+    config = ActiveConfig(max_steps=2, force="abstained")
+    result = asyncio.run(
+        active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, ScriptedPolicy(replies)), config)
+    )
+    assert (result.answer, result.forced, answerer.routes) == ("straw", False, [])
+    none = asyncio.run(
+        active(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, ScriptedPolicy(_moves(A))), config)
+    )
+    assert (none.answer, none.forced) == ("pencil", True)
+    paper = asyncio.run(
+        active(
+            TASK, FakeWorld(), agents(ScriptedVerifier(), answerer, ScriptedPolicy(replies)), ActiveConfig(max_steps=2)
+        )
+    )
+    assert paper.forced and paper.answer == "pencil"
+
+
+def test_the_released_passive_is_one_forced_prompt() -> None:
+    answerer = ScriptedAnswerer([("straw", 0.3)])
+    result = asyncio.run(
+        passive(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer), ActiveConfig(passive_forced=True))
+    )
+    assert answerer.forces == [True] and result.stats.answer_calls == 1
+    assert (result.answer, result.forced, len(result.checkpoints)) == ("straw", True, 1)

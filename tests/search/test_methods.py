@@ -42,7 +42,12 @@ def test_widths_and_settings_follow_the_method() -> None:
     assert METHODS["parallelworld"].width(3) == "K=3"
     config = RunConfig()
     assert METHODS["passive"].settings(config) == {"active.threshold": config.active.threshold}
-    assert set(METHODS["active"].settings(config)) == {f"active.{k}" for k in ActiveConfig.model_fields}
+    from pw_ray.methods.active import ADDED
+
+    later = {k.split(".")[1] for k in ADDED} | {"passive_forced"}  # at their defaults; Passive's
+    assert set(METHODS["active"].settings(config)) == {f"active.{k}" for k in ActiveConfig.model_fields} - {
+        f"active.{k}" for k in later
+    }
     fixed = config.model_copy(update={"search": SearchConfig(schedule=ScheduleConfig(kind="fixed", fixed_k=2))})
     pw = METHODS["parallelworld"].settings(fixed)
     assert pw["search.schedule.fixed_k"] == 2 and not any(k.startswith("search.schedule.default") for k in pw)

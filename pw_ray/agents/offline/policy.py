@@ -17,7 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pw_ray.agents.base import ActiveReply, Question, View
+from pw_ray.agents.base import ActiveReply, Earlier, Question, View
 from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.answerer import OfflineAnswerer
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
@@ -73,7 +73,10 @@ class OfflineActivePolicy:
         self.calibration = calibration
         self._answerer = OfflineAnswerer(calibration)
 
-    async def act(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
+    async def act(
+        self, question: Question, history: Sequence[View], actions: Sequence[Action], *, earlier: Sequence[Earlier] = ()
+    ) -> ActiveReply:
+        # earlier replies are text (its own), which perception does not read
         return await measure(self.act_sync, question, history, actions)
 
     def act_sync(self, question: Question, history: Sequence[View], actions: Sequence[Action]) -> ActiveReply:
