@@ -20,7 +20,7 @@ from pw_ray._memory import release_freed_heap
 from pw_ray.agents.backends import AgentBackend, Workers, open_backend
 from pw_ray.agents.base import counting_queued
 from pw_ray.agents.vlm import Ledger
-from pw_ray.config import ProviderConfig, RunConfig, ScheduleConfig, SearchConfig, validate
+from pw_ray.config import ActiveConfig, ProviderConfig, RunConfig, ScheduleConfig, SearchConfig, validate
 from pw_ray.errors import ConfigError
 from pw_ray.methods import Method, method_named
 from pw_ray.search.interfaces import Pair, TaskWorld, Transition
@@ -285,19 +285,23 @@ class ParallelWorld:
         agents: str | None = None,
         *,
         progress: SolveProgress | None = None,
+        active: ActiveConfig | None = None,
     ) -> SolveResult:
         """Solve one question (inside a running event loop).
 
-        ``search`` overrides ``config.search``; ``agents`` names another agents backend
+        ``search`` overrides ``config.search`` and ``active`` ``config.active``; ``agents`` names another agents backend
         (``offline``, ``vlm`` or a provider preset) for this call; ``progress``, if given, is kept
         up to date while the question runs (how far it got, also when it fails).
         """
         try:
             task = check_task(task, "solve()")
             check_options(method, search, agents, "solve()")
+            if active is not None and not isinstance(active, ActiveConfig):
+                raise ConfigError(f"solve(): active must be a pw_ray.config.ActiveConfig, got {type(active).__name__}")
             backend = self.session.backend(agents or self.config.agents)
             chosen = method_named(method or self.config.method)
             config = self.config if search is None else self.config.model_copy(update={"search": search})
+            config = config if active is None else config.model_copy(update={"active": active})
             return await self.session.solve(task, chosen, backend, config, progress)
         finally:
             # the question's search tree is garbage now; without this the driver stays at the

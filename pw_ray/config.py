@@ -428,6 +428,11 @@ class VariantConfig(_Section):
     """For ParallelWorld: a fixed width K instead of the configured schedule."""
     agents: str | None = None
     """Agents backend for this variant (``offline``, ``vlm`` or a provider preset); default: the run's ``agents``."""
+    profile: str | None = None
+    """A config YAML (e.g. ``configs/search/official.yaml``, a path from the current directory)
+    whose ``search`` and ``active`` sections this variant runs with instead of the run's, so that
+    profiles run side by side; its ``method`` must be the variant's, and its other sections are
+    not used (the world, the agents and the provider stay the run's)."""
 
 
 def _default_variants() -> tuple[VariantConfig, ...]:

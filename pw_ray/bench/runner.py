@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -41,9 +42,38 @@ BENCH_THUMBNAILS = 96
 ROUTE_SIDE = 240
 
 
+@functools.cache
+def load_profile(path: str) -> RunConfig:
+    """A variant's profile (``bench.variants.*.profile``), loaded once per run."""
+    if not Path(path).is_file():
+        raise ConfigError(
+            f"bench.variants.*.profile: {path!r} is not a file (a config YAML, from the current directory)"
+        )
+    return RunConfig.from_yaml(path)
+
+
+def variant_config(config: RunConfig, variant: VariantConfig) -> RunConfig:
+    """``config`` as the variant runs it: its profile's search and active sections, its fixed K,
+    and what its traces keep."""
+    if variant.profile is not None:
+        profile = load_profile(variant.profile)
+        if profile.method != variant.method:
+            raise ConfigError(
+                f"bench variant {variant.name!r}: profile {variant.profile} is for method {profile.method!r}, "
+                f"the variant's is {variant.method!r}"
+            )
+        config = config.model_copy(update={"search": profile.search, "active": profile.active})
+    return config.model_copy(update={"search": _traced(config, variant)})
+
+
 def variant_search(config: RunConfig, variant: VariantConfig) -> SearchConfig:
-    """The variant's search settings: ``config.search`` with its fixed K, and what its traces keep
-    (``bench.trace``: no images for ``none``, candidates at the render size for ``full``)."""
+    """The variant's search settings (:func:`variant_config`)."""
+    return variant_config(config, variant).search
+
+
+def _traced(config: RunConfig, variant: VariantConfig) -> SearchConfig:
+    """``config.search`` with the variant's fixed K, and what its traces keep (``bench.trace``:
+    no images for ``none``, candidates at the render size for ``full``)."""
     search, given, level = config.search, config.search.model_fields_set, config.bench.trace
     images = (search.route_images if "route_images" in given else True) and level != "none"
     size = max(config.world.render.width, config.world.render.height) if level == "full" else BENCH_THUMBNAILS
@@ -54,22 +84,27 @@ def variant_search(config: RunConfig, variant: VariantConfig) -> SearchConfig:
     return search
 
 
-def _identity(variant: VariantConfig, task: TaskRecord, agents: str) -> dict[str, Any]:
+def _identity(
+    variant: VariantConfig, task: TaskRecord, agents: str, search: SearchConfig | None = None
+) -> dict[str, Any]:
     return {
         "variant": variant.name,
         "method": variant.method,
         "agents": agents,
-        "width": method_named(variant.method).width(variant.fixed_k),
+        "width": method_named(variant.method).width(variant.fixed_k, search),
         "task_id": task.id,
         "category": task.big_task,
         "subcategory": task.small_task,
     }
 
 
-def row_of(variant: VariantConfig, task: TaskRecord, result: SolveResult, agents: str = "") -> Row:
+def row_of(
+    variant: VariantConfig, task: TaskRecord, result: SolveResult, agents: str = "", search: SearchConfig | None = None
+) -> Row:
+    """The row of a solved question; ``search`` (the variant's) names its width."""
     s = result.stats
     return Row(
-        **_identity(variant, task, agents),
+        **_identity(variant, task, agents, search),
         status="ok",
         answer=result.answer,
         parsed=list(result.parsed) if isinstance(result.parsed, tuple) else result.parsed,
@@ -105,6 +140,7 @@ def failed_row(
     wall_s: float,
     agents: str = "",
     spent: Ledger | None = None,
+    search: SearchConfig | None = None,
 ) -> Row:
     """The row of a question that raised: the error, no verdict, and what it spent on model
     calls before it failed (``spent``; zero for offline agents).
@@ -113,7 +149,7 @@ def failed_row(
     of accuracy and means, and say how many they left out.
     """
     return Row(
-        **_identity(variant, task, agents),
+        **_identity(variant, task, agents, search),
         status="failed",
         error=RowError(type=type(exc).__name__, message=one_line(exc), step=step),
         answer=None,
@@ -247,25 +283,31 @@ def _run_locked(
 
     async def run_all(pw: ParallelWorld) -> None:
         gate = asyncio.Semaphore(config.concurrency)
-        searches = {v.name: variant_search(config, v) for v in bench.variants}
+        configs = {v.name: variant_config(config, v) for v in bench.variants}
 
         async def one(variant: VariantConfig, task: TaskRecord) -> None:
             async with gate:
                 if max_failures is not None and len(failures) >= max_failures:
                     return  # stopping: start nothing new
                 agents = variant.agents or config.agents
+                ours = configs[variant.name]
                 reached = SolveProgress()
                 started = time.perf_counter()
                 try:
                     result = await pw.solve_async(
-                        task, variant.method, searches[variant.name], variant.agents, progress=reached
+                        task,
+                        variant.method,
+                        ours.search,
+                        variant.agents,
+                        progress=reached,
+                        active=ours.active,
                     )
                     if bench.trace != "none":
                         _write_trace(folder, variant, task, result, bench.trace)
-                    row = row_of(variant, task, result, agents)
+                    row = row_of(variant, task, result, agents, ours.search)
                 except Exception as exc:  # one question's failure is its own row, not the run's end
                     took = time.perf_counter() - started
-                    row = failed_row(variant, task, exc, reached.step, took, agents, reached.ledger)
+                    row = failed_row(variant, task, exc, reached.step, took, agents, reached.ledger, ours.search)
                 record(row)
 
         await asyncio.gather(*(one(v, t) for v, t in todo))
@@ -309,7 +351,10 @@ def plan_bench(
     config: RunConfig, folder: RunFolder, tasks: Sequence[TaskRecord], *, repair: bool = False
 ) -> tuple[identity.Plan, list[tuple[VariantConfig, dict[str, Any]]]]:
     """Which rows of ``folder`` the run keeps and what it runs; ``repair`` cuts off a partial last row."""
-    variants = [(v, identity.variant_settings(config, v, variant_search(config, v))) for v in config.bench.variants]
+    variants = [
+        (v, identity.variant_settings(variant_config(config, v), v, variant_search(config, v)))
+        for v in config.bench.variants
+    ]
     known = folder.meta().settings
     return identity.plan_run(folder.rows(repair=repair), variants, tasks, known), variants
 

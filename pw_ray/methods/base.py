@@ -90,10 +90,15 @@ class Method(ABC):
         image = agents.image if agents.image != "none" or not search.route_images else "jpeg"
         return replace(agents, image=image, thumbnail=search.thumbnails, frames=agents.frames and self.frames)
 
-    def width(self, fixed_k: int | None) -> str:
-        """The width its rows record: ``K=k`` for a fixed width, else ``schedule`` or ``-``."""
+    def width(self, fixed_k: int | None, search: SearchConfig | None = None) -> str:
+        """The width its rows record: ``K=k`` for a fixed width, ``verifier`` (``verifier K=k``
+        when told) for a verifier-selected one (of ``search``, the variant's), else ``schedule``
+        or ``-``."""
         if fixed_k:
             return f"K={fixed_k}"
+        if self.widths and search is not None and search.schedule.kind == "verifier":
+            told = search.schedule.verifier_k
+            return f"verifier K={told}" if told else "verifier"
         return "schedule" if self.widths else "-"
 
     @abstractmethod

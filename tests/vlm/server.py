@@ -571,6 +571,9 @@ def schema_reply(body: Any) -> str:
     if "ranking" in props:
         ids = re.findall(r"^Candidate (\S+?):", joined, flags=re.M)
         return json.dumps({"ranking": ids[::-1], "reasoning": "later candidates look more informative"})
+    if "selected" in props:  # a subset: the last and the first candidate offered
+        ids = re.findall(r"^Candidate (\S+?):", joined, flags=re.M)
+        return json.dumps({"selected": list(dict.fromkeys(ids[-1:] + ids[:1])), "reasoning": "the two ends"})
     options = re.findall(r"^Options: (.*)$", joined, flags=re.M)
     answer = options[0].split("; ")[0] if options else "unknown"
     reply: dict[str, Any] = {"answer": answer, "confidence": 0.5, "reasoning": "from the images"}

@@ -32,6 +32,7 @@ from .server import LoopbackServer, schema_reply
 ROOT = Path(__file__).resolve().parents[2]
 PRESETS = preset_names()
 #: Two built-in questions of different categories; small renders and two steps keep it cheap.
+ROOT = Path(__file__).resolve().parents[2]
 QUESTIONS = ("occlusion-000", "counting-000")
 CHEAP: dict[str, Any] = {
     "pool": {"backend": "local"},
@@ -261,3 +262,47 @@ def test_an_unreadable_reply_is_one_abstention_without_a_repair_call() -> None:
     assert asyncio.run(backend.ask("q", Prompt("s", ("x",)), "m")) is None
     ledger = backend.take("q")
     assert len(sent) == 1 and ledger.calls == 1 and ledger.invalid_replies == 1
+
+
+@pytest.mark.ray
+@pytest.mark.parametrize("name", PRESETS)
+def test_every_preset_runs_the_released_profiles_with_no_rejected_request(ray_cluster: object, name: str) -> None:
+    """configs/search/*official.yaml on two built-in questions, against the strict emulation of
+    the preset's service: the subset selection, the top-1 route with frames and checkpoint text,
+    the windowed Active, the one-prompt Passive, and the request profile (512 tokens)."""
+    import yaml
+
+    preset = load_preset(name)
+    keyed = bool(preset.api_key_env)
+    tasks = [pw_ray.load_tasks("builtin:mini").by_id(q) for q in QUESTIONS]
+    with LoopbackServer(
+        dialect=preset.effective_dialect, api_key=TEST_API_KEY if keyed else None, responder=schema_reply, usage=None
+    ) as server:
+        results = {}
+        for profile in ("official", "active_official", "passive_official"):
+            raw = yaml.safe_load((ROOT / "configs" / "search" / f"{profile}.yaml").read_text())
+            raw["provider"] = {
+                **raw.get("provider", {}),
+                "base_url": server.url,
+                **({"api_key_env": "PW_TEST_API_KEY"} if keyed else {}),
+            }
+            raw = {**raw, "agents": name, "pool": CHEAP["pool"], "world": CHEAP["world"]}
+            raw["search"] = {**raw.get("search", {}), "max_steps": 2}
+            raw["active"] = {**raw.get("active", {}), "max_steps": 2}
+            with ParallelWorld(RunConfig.from_dict(raw, source=profile)) as pw:
+                results[profile] = pw.solve_many(tasks)
+        assert server.rejected == [], json.dumps([a.rejected for a in server.rejected])[:2000]
+        assert all(not a.ignored for a in server.arrivals)
+    for rows in results.values():
+        assert [r.task_id for r in rows] == list(QUESTIONS)
+        assert all(r.stats.model_calls >= 1 for r in rows)
+    searched = results["official"]
+    assert all(r.stats.selection_unreadable == r.stats.selection_empty == 0 for r in searched)
+    assert all(r.forced for r in searched)  # the last checkpoint is the forced choice (confidence 0.5)
+    assert all(r.stats.answer_calls == r.stats.steps for r in searched)  # no call after it
+    assert all(r.stats.answer_calls == 1 for r in results["passive_official"])
+    bodies = [a.body for a in server.arrivals]
+    token_key = {"openai": "max_completion_tokens"}.get(preset.effective_dialect, "max_tokens")
+    limits = {b[token_key] for b in bodies}
+    assert 512 in limits and limits <= {512, preset.max_tokens}  # the baselines keep the preset's
+    assert not any("reasoning_effort" in b for b in bodies if b[token_key] == 512)

@@ -1,0 +1,76 @@
+"""Profiles side by side: a bench variant's ``profile`` (configs/search/*official.yaml), and the
+released profile run end to end by the offline agents."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import pw_ray
+from pw_ray.bench.identity import settings_hash, variant_settings
+from pw_ray.bench.runner import row_of, variant_config, variant_search
+from pw_ray.config import RunConfig, VariantConfig
+from pw_ray.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[2]
+BENCH = ROOT / "configs" / "bench" / "official.yaml"
+
+
+@pytest.fixture
+def in_root(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(ROOT)  # profiles are paths from the repository root, as pw-ray bench runs
+
+
+def test_a_variant_runs_its_profiles_search_and_active_sections(in_root: None) -> None:
+    config = RunConfig.from_yaml(BENCH)
+    by_name = {v.name: v for v in config.bench.variants}
+    released = variant_config(config, by_name["ParallelWorld (released)"])
+    assert released.search.schedule.kind == "verifier" and released.search.answer_evidence == "top1-route"
+    assert released.search.route_images  # the bench's trace settings still apply
+    assert released.provider == config.provider  # the profile's provider keys are not the variant's
+    assert variant_config(config, by_name["Active (released)"]).active.max_steps == 30
+    assert variant_config(config, by_name["Active"]).active == config.active
+    assert variant_search(config, by_name["ParallelWorld"]).schedule.kind == "alternating"
+
+
+def test_released_variants_have_their_own_identity_and_the_paper_rows_keep_theirs(in_root: None) -> None:
+    config = RunConfig.from_yaml(BENCH)
+    hashes = {
+        v.name: settings_hash(variant_settings(variant_config(config, v), v, variant_search(config, v)))
+        for v in config.bench.variants
+    }
+    plain = RunConfig.from_dict({"agents": "offline", "bench": {"suites": ["builtin:mini"]}})
+    default = {v.name: v for v in plain.bench.variants}
+    for name in ("Passive", "Active", "ParallelWorld"):
+        v = default[name]
+        assert hashes[name] == settings_hash(variant_settings(plain, v, variant_search(plain, v)))
+        assert hashes[f"{name} (released)"] != hashes[name]
+
+
+def test_a_profile_for_another_method_or_no_file_is_a_config_error(in_root: None) -> None:
+    config = RunConfig()
+    wrong = VariantConfig(name="x", method="active", profile="configs/search/official.yaml")
+    with pytest.raises(ConfigError, match="is for method 'parallelworld', the variant's is 'active'"):
+        variant_config(config, wrong)
+    with pytest.raises(ConfigError, match="'nope.yaml' is not a file"):
+        variant_config(config, VariantConfig(name="y", profile="nope.yaml"))
+
+
+def test_the_offline_agents_run_the_released_profile_end_to_end(in_root: None) -> None:
+    """A slice of builtin:mini (one question of three kinds), short searches and small renders:
+    this checks that the profile runs without a key, not its accuracy (benchmarks/offline_accuracy.py)."""
+    mini = pw_ray.load_tasks("builtin:mini")
+    tasks = [next(t for t in mini if t.small_task == s) for s in ("Partial Occlusion", "Counting w Occlusion")]
+    raw = RunConfig.from_yaml(ROOT / "configs" / "search" / "official.yaml").model_dump(exclude_unset=True)
+    raw["search"] = {**raw["search"], "max_steps": 3}
+    raw.update(agents="offline", pool={"backend": "local"}, world={"render": {"width": 96, "height": 72}})
+    config = RunConfig.from_dict(raw)
+    variant = VariantConfig(name="ParallelWorld (released)", profile="configs/search/official.yaml")
+    with pw_ray.ParallelWorld(config) as pw:
+        results = pw.solve_many(tasks)
+    for result in results:
+        assert result.forced or result.stats.stop_reason == "confident"
+        assert result.stats.answer_calls == len(result.checkpoints) == result.stats.steps
+        assert all(1 <= step.width <= step.rendered for step in result.steps)  # the verifier chose how many
+        assert row_of(variant, tasks[0], result, "offline", config.search).width == "verifier"
