@@ -74,3 +74,22 @@ def test_the_offline_agents_run_the_released_profile_end_to_end(in_root: None) -
         assert result.stats.answer_calls == len(result.checkpoints) == result.stats.steps
         assert all(1 <= step.width <= step.rendered for step in result.steps)  # the verifier chose how many
         assert row_of(variant, tasks[0], result, "offline", config.search).width == "verifier"
+
+
+def test_coverage_and_conclusive_accuracy_leave_abstentions_out_and_strict_accuracy_counts_them() -> None:
+    from pw_ray.bench.report import summarize, to_markdown
+
+    def row(task: str, parsed: str | None, correct: bool) -> dict[str, object]:
+        return {
+            "variant": "V", "method": "passive", "width": "-", "category": "c", "subcategory": "s",
+            "task_id": task, "parsed": parsed, "correct": correct, "forced": False, "status": "ok",
+        }  # fmt: skip
+
+    rows = [row("a", "x", True), row("b", "y", False), row("c", None, False), row("d", "x", True)]
+    cell = summarize(rows)["per_variant"]["V"]
+    assert (cell["k"], cell["n"], cell["accuracy"]) == (2, 4, 0.5)  # strict: the abstention is wrong
+    assert (cell["conclusive"], cell["coverage"]) == (3, 0.75)
+    assert (cell["conclusive_correct"], cell["conclusive_accuracy"]) == (2, 2 / 3)
+    text = to_markdown(summarize(rows))
+    assert "coverage | conclusive accuracy" in text and "| 75.0% | 66.7% 2/3 |" in text
+    assert "Accuracy is strict" in text

@@ -107,13 +107,20 @@ def to_markdown(summary: dict[str, Any]) -> str:
             )
     lines += ["", "## Per question, by variant (means over ok rows)", ""]
     lines += [
-        "| variant | questions | accuracy | confidence | forced | failed | agent calls | model tokens | cost ($) | time (s) | steps |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "Accuracy is strict (an abstention counts as wrong); coverage is the share of counted "
+        "questions with a conclusive (valid) answer, and conclusive accuracy the accuracy over those "
+        "alone (the released code's summaries leave abstentions out).",
+        "",
+        "| variant | questions | accuracy | coverage | conclusive accuracy | confidence | forced | failed | "
+        "agent calls | model tokens | cost ($) | time (s) | steps |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, c in summary["per_variant"].items():
         lines.append(
-            f"| {name} | {c['rows']} | {accuracy_text(c)} | {number_text(c['confidence'], 2)} | {c['forced']} | "
-            f"{c['failed']} | {number_text(c['agent_calls'])} | {tokens_text(c['tokens'], c['models'])} | "
+            f"| {name} | {c['rows']} | {accuracy_text(c)} | {pct(c['coverage'])} | "
+            f"{pct(c['conclusive_accuracy'])} {c['conclusive_correct']}/{c['conclusive']} | "
+            f"{number_text(c['confidence'], 2)} | {c['forced']} | {c['failed']} | "
+            f"{number_text(c['agent_calls'])} | {tokens_text(c['tokens'], c['models'])} | "
             f"{cost_text(c['cost'], c['models'])} | "
             f"{number_text(c['time_s'], 2)} | {number_text(c['steps'])} |"
         )
