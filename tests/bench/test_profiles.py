@@ -76,20 +76,22 @@ def test_the_offline_agents_run_the_released_profile_end_to_end(in_root: None) -
         assert row_of(variant, tasks[0], result, "offline", config.search).width == "verifier"
 
 
-def test_coverage_and_conclusive_accuracy_leave_abstentions_out_and_strict_accuracy_counts_them() -> None:
+def test_coverage_strict_and_conclusive_accuracy() -> None:
     from pw_ray.bench.report import summarize, to_markdown
 
-    def row(task: str, parsed: str | None, correct: bool) -> dict[str, object]:
+    def row(task: str, parsed: str | None, correct: bool | None, status: str = "ok") -> dict[str, object]:
         return {
             "variant": "V", "method": "passive", "width": "-", "category": "c", "subcategory": "s",
-            "task_id": task, "parsed": parsed, "correct": correct, "forced": False, "status": "ok",
+            "task_id": task, "parsed": parsed, "correct": correct, "forced": False, "status": status,
         }  # fmt: skip
 
     rows = [row("a", "x", True), row("b", "y", False), row("c", None, False), row("d", "x", True)]
+    rows.append(row("e", None, None, status="failed"))
     cell = summarize(rows)["per_variant"]["V"]
-    assert (cell["k"], cell["n"], cell["accuracy"]) == (2, 4, 0.5)  # strict: the abstention is wrong
-    assert (cell["conclusive"], cell["coverage"]) == (3, 0.75)
+    assert (cell["k"], cell["n"], cell["accuracy"]) == (2, 4, 0.5)  # the abstention is wrong
+    assert (cell["coverage"], cell["strict_accuracy"]) == (0.8, 0.4)  # the failed row: no result, wrong
+    assert (cell["conclusive"], cell["conclusive_share"]) == (3, 0.75)
     assert (cell["conclusive_correct"], cell["conclusive_accuracy"]) == (2, 2 / 3)
     text = to_markdown(summarize(rows))
-    assert "coverage | conclusive accuracy" in text and "| 75.0% | 66.7% 2/3 |" in text
-    assert "Accuracy is strict" in text
+    assert "| coverage | strict | conclusive | conclusive accuracy |" in text
+    assert "| 80.0% | 40.0% | 75.0% | 66.7% 2/3 |" in text

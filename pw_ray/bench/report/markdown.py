@@ -107,19 +107,19 @@ def to_markdown(summary: dict[str, Any]) -> str:
             )
     lines += ["", "## Per question, by variant (means over ok rows)", ""]
     lines += [
-        "Accuracy is strict (an abstention counts as wrong); coverage is the share of counted "
-        "questions with a conclusive (valid) answer, and conclusive accuracy the accuracy over those "
-        "alone (the released code's summaries leave abstentions out).",
+        "Accuracy: correct/counted, an abstention counted wrong, failed rows left out. Coverage: "
+        "questions with a result / attempted; strict: correct / attempted (a failed row is wrong). "
+        "Conclusive: the share of counted answers that are valid, and the accuracy over those alone.",
         "",
-        "| variant | questions | accuracy | coverage | conclusive accuracy | confidence | forced | failed | "
-        "agent calls | model tokens | cost ($) | time (s) | steps |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| variant | questions | accuracy | coverage | strict | conclusive | conclusive accuracy | confidence | "
+        "forced | failed | agent calls | model tokens | cost ($) | time (s) | steps |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, c in summary["per_variant"].items():
         lines.append(
-            f"| {name} | {c['rows']} | {accuracy_text(c)} | {pct(c['coverage'])} | "
-            f"{pct(c['conclusive_accuracy'])} {c['conclusive_correct']}/{c['conclusive']} | "
-            f"{number_text(c['confidence'], 2)} | {c['forced']} | {c['failed']} | "
+            f"| {name} | {c['rows']} | {accuracy_text(c)} | {pct(c['coverage'])} | {pct(c['strict_accuracy'])} | "
+            f"{pct(c['conclusive_share'])} | {pct(c['conclusive_accuracy'])} {c['conclusive_correct']}/"
+            f"{c['conclusive']} | {number_text(c['confidence'], 2)} | {c['forced']} | {c['failed']} | "
             f"{number_text(c['agent_calls'])} | {tokens_text(c['tokens'], c['models'])} | "
             f"{cost_text(c['cost'], c['models'])} | "
             f"{number_text(c['time_s'], 2)} | {number_text(c['steps'])} |"

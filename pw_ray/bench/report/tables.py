@@ -2,8 +2,9 @@
 
 Table 1: accuracy per category and subcategory for Passive, Active and ParallelWorld (schedule).
 Table 2: per subcategory, accuracy, mean time and mean steps for each width setting.
-Per variant: counts (counted, failed, without ground truth, forced), strict accuracy, coverage
-and accuracy over conclusive answers (:func:`cell`), calls, tokens, cost and times per question. Paired: ParallelWorld (schedule) against every other variant.
+Per variant: counts (counted, failed, without ground truth, forced), accuracy, coverage, strict
+accuracy and accuracy over conclusive answers (:func:`cell`), calls, tokens, cost and times per
+question. Paired: ParallelWorld (schedule) against every other variant.
 
 What is counted: a row enters accuracy when its status is ``ok`` and it has ground truth. Failed
 rows and rows without ground truth are left out of accuracy (never counted as wrong), and the
@@ -54,20 +55,26 @@ def _numbers(rows: Sequence[dict[str, Any]], key: str) -> list[float]:
 def cell(rows: Sequence[dict[str, Any]], time_key: str = "wall_s") -> dict[str, Any]:
     """Accuracy with its interval and n, what was left out, and mean time and steps over ok rows.
 
-    ``accuracy`` is strict: an answer Valid() rejects (an abstention) counts as wrong.
-    ``coverage`` is the share of counted rows whose answer is valid (conclusive), and
-    ``conclusive_accuracy`` the accuracy over those alone, with abstentions left out, as the
-    released code's summaries report it (``None`` where nothing is counted)."""
+    ``accuracy`` is correct/counted: an answer Valid() rejects (an abstention) counts as wrong,
+    a failed row is left out (the released summaries' ``accuracy_percent``). Over the questions
+    with ground truth that were attempted (counted or failed): ``coverage`` is the share with a
+    result and ``strict_accuracy`` correct/attempted, a failed row counting as wrong (their
+    ``coverage_percent`` and ``strict_total_accuracy_percent``). ``conclusive_share`` is the share
+    of counted rows whose answer is valid and ``conclusive_accuracy`` the accuracy over those
+    alone, abstentions left out. Each is ``None`` where its denominator is 0."""
     counted = [r for r in rows if r["counted"]]
     conclusive = [r for r in counted if r["parsed"] is not None]
     right = sum(bool(r["correct"]) for r in conclusive)
+    attempted = len(counted) + sum(r["status"] != "ok" for r in rows)
     ok = [r for r in rows if r["status"] == "ok"]
     times = _numbers(ok, time_key)
     return {
         **Proportion(sum(bool(r["correct"]) for r in counted), len(counted)).to_dict(),
+        "coverage": Proportion(len(counted), attempted).value,
+        "strict_accuracy": Proportion(sum(bool(r["correct"]) for r in counted), attempted).value,
         "conclusive": len(conclusive),
         "conclusive_correct": right,
-        "coverage": Proportion(len(conclusive), len(counted)).value,
+        "conclusive_share": Proportion(len(conclusive), len(counted)).value,
         "conclusive_accuracy": Proportion(right, len(conclusive)).value,
         "rows": len(rows),
         "failed": sum(r["status"] != "ok" for r in rows),
