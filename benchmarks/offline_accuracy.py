@@ -1,10 +1,13 @@
 """Accuracy of every method on a task suite with the offline agents, paired, per subcategory.
 
 Methods: Passive Single-View, Active Exploration, ParallelWorld with the alternating schedule and
-with fixed K = 2, 3, 4, all on the same questions. Prints accuracy per method and subcategory
-with n; the paired wins and losses of ParallelWorld (schedule) against Active and each fixed K
-with an exact two-sided sign-test (McNemar) p-value; mean renders, agent calls and seconds per
-question; and the goals of issue 10 as PASS / FAIL lines. --json writes every row;
+with fixed K = 2, 3, 4, and the three as the authors' released code runs them (configs/search/
+*official.yaml: "... released"), all on the same questions. Prints accuracy per method and
+subcategory with n (an abstention counted wrong: every row completes, so this is also the strict
+accuracy); the conclusive share and the accuracy over conclusive answers; the paired wins and
+losses of ParallelWorld (schedule) against every other variant with an exact two-sided sign-test
+(McNemar) p-value; mean renders, verifier images, agent calls and seconds per question; and the
+goals of issue 10 as PASS / FAIL lines. --json writes every row;
 --from-json reports over rows written before (several files are merged, one row per variant and
 question: e.g. a whole-suite run and a later run of new subcategories, whose seconds were then
 measured in separate runs).
@@ -37,14 +40,20 @@ import pw_ray
 from pw_ray.config import RunConfig, ScheduleConfig
 from pw_ray.search.result import SolveResult
 
-VARIANTS: dict[str, tuple[str, ScheduleConfig | None]] = {
+PROFILES = Path(__file__).resolve().parents[1] / "configs" / "search"
+
+VARIANTS: dict[str, tuple[str, ScheduleConfig | Path | None]] = {
     "Passive": ("passive", None),
     "Active": ("active", None),
     "PW schedule": ("parallelworld", ScheduleConfig()),
     "PW K=2": ("parallelworld", ScheduleConfig(kind="fixed", fixed_k=2)),
     "PW K=3": ("parallelworld", ScheduleConfig(kind="fixed", fixed_k=3)),
     "PW K=4": ("parallelworld", ScheduleConfig(kind="fixed", fixed_k=4)),
+    "Passive released": ("passive", PROFILES / "passive_official.yaml"),
+    "Active released": ("active", PROFILES / "active_official.yaml"),
+    "PW released": ("parallelworld", PROFILES / "official.yaml"),
 }
+"""Name -> (method, its width schedule or the profile whose search and active sections it runs)."""
 FIXED = ("PW K=2", "PW K=3", "PW K=4")
 
 
@@ -70,6 +79,9 @@ class Row:
     agent_calls: int
     seconds: float
     steps: int
+    conclusive: bool = True
+    """Its final answer is valid (rows written before this field read as conclusive)."""
+    verifier_images: int = 0
 
     @classmethod
     def of(cls, task: Any, r: SolveResult) -> Row:
@@ -82,6 +94,8 @@ class Row:
             s.verifier_calls + s.answer_calls + s.policy_calls,
             s.wall_s,
             s.steps,
+            r.parsed is not None,
+            s.verifier_images,
         )
 
     @classmethod
@@ -96,6 +110,8 @@ class Row:
             s["verifier_calls"] + s["answer_calls"] + s["policy_calls"],
             s["wall_s"],
             s["steps"],
+            row.get("parsed", "") is not None,
+            s.get("verifier_images", 0),
         )
 
 
@@ -185,12 +201,16 @@ def main() -> None:
         tasks = kept
     results: dict[str, list[SolveResult]] = {}
     with pw_ray.ParallelWorld(RunConfig(concurrency=args.concurrency)) as pw:
+        base = pw.config
         for name in args.variants:
-            method, schedule = VARIANTS[name]
-            if schedule is not None:
-                pw.config = pw.config.model_copy(
-                    update={"search": pw.config.search.model_copy(update={"schedule": schedule})}
-                )
+            method, setting = VARIANTS[name]
+            if isinstance(setting, Path):
+                profile = RunConfig.from_yaml(setting)
+                pw.config = base.model_copy(update={"search": profile.search, "active": profile.active})
+            elif setting is not None:
+                pw.config = base.model_copy(update={"search": base.search.model_copy(update={"schedule": setting})})
+            else:
+                pw.config = base
             started = time.perf_counter()
             results[name] = pw.solve_many(tasks, method=method)
             acc = sum(Row.of(t, r).correct for t, r in zip(tasks, results[name], strict=True)) / len(tasks)
@@ -232,10 +252,25 @@ def report(tasks: list[tuple[str, str]], results: dict[str, list[Row]]) -> None:
     everything = list(range(len(tasks)))
     print(f"{'all':28s} {len(tasks):3d}" + "".join(f" | {acc(n, everything):11.1%}" for n in names))
 
+    def conclusive(name: str) -> list[Row]:
+        return [r for r in results[name] if r.conclusive]
+
+    print(f"{'conclusive share':28s}    " + "".join(f" | {len(conclusive(n)) / len(tasks):11.1%}" for n in names))
+    print(
+        f"{'accuracy over conclusive':28s}    "
+        + "".join(
+            f" | {sum(r.correct for r in conclusive(n)) / len(conclusive(n)):11.1%}"
+            if conclusive(n)
+            else f" | {'-':>11s}"
+            for n in names
+        )
+    )
+
     print()
     print(f"{'per question (mean)':28s}    " + "".join(f" | {n:>11s}" for n in names))
     for label, value in (
         ("renders", lambda r: r.renders),
+        ("verifier images", lambda r: r.verifier_images),
         ("agent calls", lambda r: r.agent_calls),
         ("seconds", lambda r: r.seconds),
         ("steps", lambda r: r.steps),

@@ -91,3 +91,17 @@ def test_report_prints_the_goals_from_merged_rows(tmp_path: Path, capsys: pytest
     assert "PASS: PW schedule > Active > Passive on 1/1 subcategories" in out
     assert "PASS: Active no longer above 90% overall (50.0%)" in out
     assert "FAIL: PW schedule accuracy per second 0.5000 at or above the best fixed K (PW K=2: 1.0000)" in out
+
+
+def test_report_prints_the_conclusive_share_and_accuracy_and_the_verifier_images(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rows = [{**_row("PW released", f"q-{i}", "S", i == 0), "parsed": None if i == 3 else "x"} for i in range(4)]
+    rows[0]["stats"] = {**rows[0]["stats"], "verifier_images": 8}
+    questions, results = bench.load_rows([_write(tmp_path / "r.json", rows)], None)
+    assert [r.conclusive for r in results["PW released"]] == [True, True, True, False]
+    bench.report(questions, results)
+    out = capsys.readouterr().out
+    assert "conclusive share" in out and "75.0%" in out  # 3 of 4 valid
+    assert "accuracy over conclusive" in out and "33.3%" in out  # 1 of those 3 right
+    assert "verifier images" in out and "2.00" in out  # (8 + 0 + 0 + 0) / 4

@@ -51,6 +51,8 @@ class _Draft:
     seconds: dict[str, float] = field(default_factory=dict)
     fallback: Fallback | None = None
     """Why the kept set is not the verifier's choice, for ``schedule.kind: verifier``."""
+    shown: int = 0
+    """Images the verifier was shown (:attr:`Stats.verifier_images`)."""
 
 
 def ordered_ids(order: Sequence[str], ids: Sequence[str]) -> list[str]:
@@ -351,7 +353,10 @@ class ParallelWorldSearch:
         for node in kept:
             node.kept = True
         seconds["total"] = time.perf_counter() - clock
-        return _Draft(t, k, children, kept, len(to_render), len(children) - len(to_render), faults, seconds, fallback)
+        shown = len(history) + sum(1 + max(0, len(c.view.frames) - 1) for c in candidates)
+        return _Draft(
+            t, k, children, kept, len(to_render), len(children) - len(to_render), faults, seconds, fallback, shown
+        )
 
     def _commit(
         self,
@@ -370,6 +375,7 @@ class ParallelWorldSearch:
         stats.candidates += len(draft.candidates)
         stats.duplicates_pruned += draft.duplicates
         stats.verifier_calls += 1
+        stats.verifier_images += draft.shown
         if draft.fallback == "unreadable":
             stats.selection_unreadable += 1
         elif draft.fallback == "empty":

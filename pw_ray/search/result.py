@@ -102,6 +102,10 @@ class Stats:
     verifier_calls: int = 0
     answer_calls: int = 0
     policy_calls: int = 0
+    verifier_images: int = 0
+    """Images shown to the verifier, over all its calls: route views, candidate images and their
+    action frames (reference images not counted; a VLM verifier repeats the route per chunk, which
+    this does not count)."""
     selection_unreadable: int = 0
     """Verifier-selected steps (``schedule.kind: verifier``) whose reply could not be read: they
     kept the fallback (the first ``verifier_k`` candidates, or the first one)."""

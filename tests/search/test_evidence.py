@@ -151,3 +151,13 @@ def test_each_evidence_mode_sends_exactly_its_images() -> None:
     assert _images(frames, "answer") == [3, 6, 6]  # each route node: its image and 2 frames
     chosen = _vlm_run(SearchConfig(**{**base, "schedule": ScheduleConfig(kind="verifier")}), world())
     assert _images(chosen, "selection") == [1 + 1 + 3, 2 + 1 + 3]
+
+
+def test_the_images_shown_to_the_verifier_are_counted() -> None:
+    fixed = ScheduleConfig(kind="fixed", fixed_k=1)
+    world = lambda: FakeWorld(lambda path: [A, B], frames={B: 3})  # noqa: E731
+    paper = run(SearchConfig(max_steps=2, schedule=fixed), ScriptedVerifier(), ScriptedAnswerer(LOW), world())
+    assert paper.stats.verifier_images == (1 + 1 + 3) + (2 + 1 + 3)  # route, A's image, B's and 2 frames
+    config = SearchConfig(max_steps=2, schedule=fixed, verifier_evidence="candidates")
+    released = run(config, ScriptedVerifier(), ScriptedAnswerer(LOW), world())
+    assert released.stats.verifier_images == (1 + 3) * 2
