@@ -296,8 +296,9 @@ class ActiveConfig(_Section):
     of the run was valid, the final answer otherwise being the latest valid one (the released
     baseline, which forces only "not sure")."""
     passive_forced: bool = False
-    """Passive asks one forced-choice prompt and takes it (the released passive baseline), instead
-    of an answer followed by a forced choice when it is below ``threshold``."""
+    """Passive asks one forced-choice prompt over the start view, without the reference images,
+    and takes it (the released passive baseline), instead of an answer followed by a forced
+    choice when it is below ``threshold``."""
 
 
 class PoolConfig(_Section):

@@ -1,5 +1,6 @@
 # The Passive baseline as the released code runs it: one forced-choice prompt over the start
-# view (baseline_passive.py -> baseline_active.run_one with passive_mode), taken as it is.
+# view, without the reference images (baseline_passive.py -> baseline_active.run_one with
+# passive_mode), taken as it is.
 method: passive
 active:
   passive_forced: true

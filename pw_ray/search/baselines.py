@@ -96,8 +96,10 @@ async def passive(
     assert root.observation is not None, "reset renders the start view"
     views = [View((), root.observation)]
     if config.passive_forced:
-        # the released passive baseline: one forced-choice prompt, taken as it is
-        reply = await agents.answerer.answer(question, views, force=True)
+        # the released passive baseline: one forced-choice prompt over the start view alone
+        # (without the reference images), taken as it is
+        alone = Question.from_task(blind)
+        reply = await agents.answerer.answer(alone, views, force=True)
         valid = parse_answer(blind, reply.answer) is not None
         final = Checkpoint(0, reply.answer, float(reply.confidence), valid, reply.reasoning)
         stats = Stats(steps=0, stop_reason="single view", answer_calls=1, renders=world.renders)

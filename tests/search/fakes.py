@@ -173,7 +173,8 @@ class ScriptedAnswerer:
         """``force`` of each call, in order."""
         self.frames: list[bool] = []
         self.earlier: list[list[Earlier]] = []
-        """``frames`` and ``earlier`` of each call, in order."""
+        self.references: list[int] = []
+        """``frames``, ``earlier`` and the question's reference images (how many) of each call."""
 
     async def answer(
         self,
@@ -190,6 +191,7 @@ class ScriptedAnswerer:
         self.forces.append(force)
         self.frames.append(frames)
         self.earlier.append(list(earlier))
+        self.references.append(len(question.reference_images))
         answer, confidence = self.script[min(len(self.routes), len(self.script)) - 1]
         return AnswerReply(answer, confidence, "scripted")
 

@@ -12,6 +12,7 @@ from pw_ray.errors import ActionError
 from pw_ray.search.baselines import active, passive
 from pw_ray.tasks.answers import score
 from pw_ray.world.actions import Action
+from pw_ray.world.observation import EncodedImage
 
 from .fakes import A, B, C, FakeWorld, ScriptedAnswerer, ScriptedPolicy, ScriptedVerifier, agents
 from .test_parallel_world import LOW, TASK
@@ -157,8 +158,12 @@ def test_abstained_forcing_keeps_the_latest_valid_answer_and_forces_only_when_th
 
 def test_the_released_passive_is_one_forced_prompt() -> None:
     answerer = ScriptedAnswerer([("straw", 0.3)])
-    result = asyncio.run(
-        passive(TASK, FakeWorld(), agents(ScriptedVerifier(), answerer), ActiveConfig(passive_forced=True))
-    )
+    refs = [EncodedImage(b"png", "image/png")]
+    roles = agents(ScriptedVerifier(), answerer)
+    result = asyncio.run(passive(TASK, FakeWorld(), roles, ActiveConfig(passive_forced=True), references=refs))
     assert answerer.forces == [True] and result.stats.answer_calls == 1
     assert (result.answer, result.forced, len(result.checkpoints)) == ("straw", True, 1)
+    assert answerer.references == [0]  # the released passive shows no reference image
+    paper = ScriptedAnswerer([("straw", 0.3)])
+    asyncio.run(passive(TASK, FakeWorld(), agents(ScriptedVerifier(), paper), references=refs))
+    assert paper.references == [1, 1]
