@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pw_ray.agents.backends import provider_for
-from pw_ray.config import ProviderConfig, RunConfig, SearchConfig, VariantConfig
+from pw_ray.config import ActiveConfig, ProviderConfig, RunConfig, SearchConfig, VariantConfig
 from pw_ray.errors import PwRayError, one_line
 from pw_ray.methods import Calls, method_named
 from pw_ray.tasks.records import TaskRecord
@@ -68,10 +68,12 @@ def estimate(
     todo: Sequence[tuple[VariantConfig, TaskRecord]],
     searches: dict[str, SearchConfig],
     actions_of: dict[str, int],
+    actives: dict[str, ActiveConfig] | None = None,
 ) -> list[Estimate]:
     """One :class:`Estimate` per variant of ``config.bench`` for the (variant, task) pairs in ``todo``.
 
-    ``actions_of`` maps task ids to their executable actions at the start (``A``).
+    ``actions_of`` maps task ids to their executable actions at the start (``A``); ``searches``
+    and ``actives`` are each variant's settings (``config.active`` for one not in ``actives``).
     """
     providers = {name: provider_for(name, config) for name in config.agent_backends()}
     out = {}
@@ -83,7 +85,8 @@ def estimate(
         est.questions += 1
         provider = providers[est.agents]
         max_images = provider.max_images_per_request if provider is not None else 16
-        effective = config.model_copy(update={"search": searches[variant.name]})
+        active = (actives or {}).get(variant.name, config.active)
+        effective = config.model_copy(update={"search": searches[variant.name], "active": active})
         verifier, answer = method_named(variant.method).calls(task, actions_of[task.id], effective, max_images)
         est.calls += verifier.calls + answer.calls
         if provider is None:
@@ -153,16 +156,18 @@ def dry_run(config: RunConfig, out: Path) -> str:
     """What ``pw-ray bench`` would do in ``out``: rows kept, rerun (and why) and new, and the
     estimate per variant. Reads only: nothing is run or written."""
     from pw_ray.bench.log import RunFolder
-    from pw_ray.bench.runner import load_suites, plan_bench, variant_search
+    from pw_ray.bench.runner import load_suites, plan_bench, variant_config
 
     bench = config.bench
     tasks, _ = load_suites(bench.suites, skip_bad=bench.skip_bad, limit=bench.limit)
     plan, _ = plan_bench(config, RunFolder(out), tasks)
-    searches = {v.name: variant_search(config, v) for v in bench.variants}
+    variants = {v.name: variant_config(config, v) for v in bench.variants}
+    searches = {name: c.search for name, c in variants.items()}
+    actives = {name: c.active for name, c in variants.items()}
     todo_tasks = list({t.id: t for _, t in plan.todo}.values())
     actions_of, failing = start_actions(config, todo_tasks)
     todo = [(v, t) for v, t in plan.todo if t.id not in failing]
-    estimates = estimate(config, todo, searches, actions_of)
+    estimates = estimate(config, todo, searches, actions_of, actives)
     lines = [
         f"Dry run: nothing is run or written. {len(tasks)} tasks x {len(bench.variants)} variants into {out}:",
         f"  {plan.kept} rows kept, {len(plan.stale)} rerun, {len(plan.failed)} failed to retry, {plan.new} new.",

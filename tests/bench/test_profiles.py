@@ -95,3 +95,22 @@ def test_coverage_strict_and_conclusive_accuracy() -> None:
     text = to_markdown(summarize(rows))
     assert "| coverage | strict | conclusive | conclusive accuracy |" in text
     assert "| 80.0% | 40.0% | 75.0% | 66.7% 2/3 |" in text
+
+
+def test_the_dry_run_estimate_uses_each_variants_profile(in_root: None) -> None:
+    from pw_ray.bench.estimate import estimate
+
+    config = RunConfig.from_yaml(BENCH)
+    task = pw_ray.load_tasks("builtin:mini")[0]
+    chosen = [v for v in config.bench.variants if v.method == "active"]
+    ours = {v.name: variant_config(config, v) for v in chosen}
+    rows = estimate(
+        config,
+        [(v, task) for v in chosen],
+        {n: c.search for n, c in ours.items()},
+        {task.id: 10},
+        {n: c.active for n, c in ours.items()},
+    )
+    calls = {e.variant: e.calls for e in rows if e.questions}
+    # L + 1 policy calls and a forced answer: 15 steps, then the released 30
+    assert calls == {"Active": 15 + 2, "Active (released)": 30 + 2}
