@@ -36,17 +36,17 @@ if TYPE_CHECKING:
 
 
 def _schedule(value: Any) -> ScheduleConfig:
-    """``"alternating"``, ``"fixed"``, an int K (fixed), or a ScheduleConfig / dict."""
+    """``"alternating"``, ``"fixed"``, ``"verifier"``, an int K (fixed), or a ScheduleConfig / dict."""
     if isinstance(value, ScheduleConfig):
         return value
     where = "ParallelWorld(schedule=...)"
     if isinstance(value, int) and not isinstance(value, bool):
         return validate(ScheduleConfig, {"kind": "fixed", "fixed_k": value}, where)  # an int K is fixed_k
-    if value in ("alternating", "fixed"):
+    if value in ("alternating", "fixed", "verifier"):
         return ScheduleConfig(kind=value)
     if isinstance(value, dict):
         return validate(ScheduleConfig, value, where)
-    raise ConfigError(f"schedule must be 'alternating', 'fixed', an int K or a mapping, got {value!r}")
+    raise ConfigError(f"schedule must be 'alternating', 'fixed', 'verifier', an int K or a mapping, got {value!r}")
 
 
 def _account(result: SolveResult, ledger: Ledger) -> None:
@@ -267,7 +267,8 @@ class ParallelWorld:
 
     def __repr__(self) -> str:
         c = self.config
-        schedule = f"K={c.search.schedule.fixed_k}" if c.search.schedule.kind == "fixed" else "alternating"
+        kind = c.search.schedule.kind
+        schedule = f"K={c.search.schedule.fixed_k}" if kind == "fixed" else kind
         pool = "local" if c.pool.backend == "local" else f"ray x{c.pool.actors}"
         return (
             f"ParallelWorld(method={c.method!r}, agents={c.agents!r}, schedule={schedule}, "

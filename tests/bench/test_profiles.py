@@ -114,3 +114,9 @@ def test_the_dry_run_estimate_uses_each_variants_profile(in_root: None) -> None:
     calls = {e.variant: e.calls for e in rows if e.questions}
     # L + 1 policy calls and a forced answer: 15 steps, then the released 30
     assert calls == {"Active": 15 + 2, "Active (released)": 30 + 2}
+
+
+def test_the_client_names_a_verifier_selected_width() -> None:
+    pw = pw_ray.ParallelWorld(ROOT / "configs" / "search" / "official.yaml", pool={"backend": "local"})
+    assert "schedule=verifier" in repr(pw)
+    assert "schedule=verifier" in repr(pw_ray.ParallelWorld(schedule="verifier", pool={"backend": "local"}))
