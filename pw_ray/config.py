@@ -288,8 +288,9 @@ class ActiveConfig(_Section):
     view and no text (the paper's history). The released baseline shows the last 5."""
     invalid_action: Literal["end", "default move"] = "end"
     """A reply naming no action it was offered: ``end`` the run (stop reason ``invalid action``);
-    ``default move`` take ``move_forward`` instead and go on, as the released baseline does with
-    a reply it cannot read (the run ends where ``move_forward`` is not executable)."""
+    ``default move`` take ``move_forward`` instead and go on (the run ends where it is not
+    executable), the released baseline's fallback action. A VLM reply that cannot be read at all
+    is a ``stop`` either way (pw_ray's policy contract); the released code moves forward then too."""
     force: Literal["unconfident", "abstained"] = "unconfident"
     """When the run ends with a forced choice: ``unconfident`` unless its last reply is valid and
     reached ``threshold`` (pw_ray's one rule for every method); ``abstained`` only when no reply

@@ -5,7 +5,7 @@ active:
   min_steps: 3         # --min-steps 3
   threshold: 0.8       # --threshold 0.8 (stop on confidence >= 0.8 after min_steps)
   view_window: 5       # collect_contents: the last 5 past views, the current one and a text history
-  invalid_action: default move   # an unreadable reply becomes move_forward (the parse fallback)
+  invalid_action: default move   # the parse fallback's move_forward (an unreadable reply still stops)
   force: abstained     # force_final_choice only when the resolved answer is "not sure"
 # The released policy samples at temperature 0.2, top_p 0.9 with 1024 output tokens, its forced
 # choice at temperature 0 with 512; pw_ray has one provider.temperature and max_tokens for every
