@@ -253,6 +253,11 @@ class SearchConfig(_Section):
     ``last checkpoint`` asks the checkpoint at L itself as the forced choice and takes it as
     final, with no call after it (the released code). A search that ends before L (no action
     left, only duplicate worlds) asks the extra forced call either way."""
+    forced_checkpoints: Literal["final", "declared"] = "final"
+    """Which checkpoint answers are forced choices: ``final`` only the final answer (pw_ray's
+    rule); ``declared`` also every checkpoint of a subcategory whose task family declares it
+    (``Family.forced_every_checkpoint``: Partial Occlusion, as the released code forces its
+    occlusion questions)."""
     replay: Literal["always", "verify", "trust"] = "trust"
     """What a kept child's state, images and actions come from: ``trust`` the exact child the
     expansion computed (one simulation per child; restores are bit-exact, so a replay would

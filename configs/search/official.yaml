@@ -13,6 +13,7 @@ search:
   answer_evidence: top1-route    # ANSWER_EVIDENCE_MODE=top1-route
   answer_images: 0               # --final-max-images 0 (used by answer_evidence: all only)
   final_choice: last checkpoint  # the checkpoint at max_steps is the forced, final answer
+  forced_checkpoints: declared   # occlusion questions are forced at every checkpoint
 # The request profile of the released answer and verifier calls where every shipped preset's
 # dialect takes it: at most 512 output tokens (max(256, min(max_new_tokens, 512)) in
 # parallelworld.py) and no reasoning_effort (models/gpt.py sends none). Not set:

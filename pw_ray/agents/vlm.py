@@ -261,18 +261,24 @@ class VLMVerifier:
     async def select(
         self, question: Question, history: Sequence[View], candidates: Sequence[Candidate], *, keep: int | None
     ) -> Selection:
-        # one request when the images fit; else chunks, each choosing among its own, their
-        # choices joined in chunk order (the search truncates a told K)
-        replies = await asyncio.gather(
-            *(
-                self._select_once(question, history, chunk, keep)
-                for chunk in self._chunks(question, history, candidates)
-            )
-        )
+        # one request when the images fit; else chunks, each choosing among its own. Untold, their
+        # choices are joined in chunk order (each chunk's keepers add what its others do not);
+        # told K, the chunks' choices compete in one more round, as rank's chunk winners do, so
+        # that the first chunk does not win by its place. Chunks that could not be read choose
+        # nothing; only when none could is the reply unreadable.
+        chunks = self._chunks(question, history, candidates)
+        replies = await asyncio.gather(*(self._select_once(question, history, chunk, keep) for chunk in chunks))
         readable = [r for r in replies if r is not None]
         if not readable:
             return Selection((), readable=False)
-        return Selection(tuple(cid for ids in readable for cid in ids))
+        picked = tuple(cid for ids in readable for cid in ids)
+        if keep is None or len(chunks) == 1:
+            return Selection(picked)
+        by_id = {c.id: c for c in candidates}
+        finalists = [by_id[cid] for cid in dict.fromkeys(picked) if cid in by_id]
+        if len(finalists) <= keep or len(finalists) >= len(candidates):
+            return Selection(tuple(c.id for c in finalists))
+        return await self.select(question, history, finalists, keep=keep)
 
     async def _select_once(
         self, q: Question, history: Sequence[View], candidates: Sequence[Candidate], keep: int | None

@@ -8,7 +8,7 @@ from typing import Any
 
 from pw_ray.agents.base import Agents
 from pw_ray.agents.vlm import ANSWER_SCHEMA, ANSWER_SYSTEM, RANKING_SCHEMA, VERIFIER_SYSTEM
-from pw_ray.config import RunConfig
+from pw_ray.config import RunConfig, ScheduleConfig
 from pw_ray.methods.base import Calls, Method, flatten, prompt_tokens, reference_count, without_added_defaults
 from pw_ray.search.interfaces import TaskWorld
 from pw_ray.search.parallel_world import ParallelWorldSearch
@@ -25,7 +25,12 @@ ADDED = {
     "search.answer_evidence": "route",
     "search.answer_images": 0,
     "search.final_choice": "extra",
+    "search.forced_checkpoints": "final",
 }
+
+
+#: The schedule an unbounded verifier-selected width is estimated by (its defaults).
+_ALTERNATING = ScheduleConfig()
 
 
 class ParallelWorldMethod(Method):
@@ -64,15 +69,19 @@ class ParallelWorldMethod(Method):
         answer_text = prompt_tokens(ANSWER_SYSTEM, ANSWER_SCHEMA, task)
         verifier, answer = Calls(), Calls()
         kept = 1
+        routeless = search.verifier_evidence == "candidates"  # the verifier sees no route
         for t in range(1, search.max_steps + 1):
             candidates = kept * actions
-            fixed = refs + t
+            fixed = refs + (0 if routeless else t)
             if fixed + candidates <= max_images or candidates <= 2:
                 verifier.add(fixed + candidates, rank_text)
             else:
                 chunks = math.ceil(candidates / max(2, max_images - fixed))
                 verifier.add(fixed * (chunks + 1) + candidates, rank_text, calls=chunks + 1)
             answer.add(refs + t + 1, answer_text)
-            # a verifier-selected width without a bound may keep every candidate
-            kept = min(width(t, task.big_task, search.schedule) or candidates, candidates)
+            # a verifier-selected width without a bound keeps what the verifier chooses, which no
+            # estimate can know: it is taken as the alternating schedule's width at t (stated in
+            # docs/operations.md), not as every candidate (A**t)
+            bound = width(t, task.big_task, search.schedule) or width(t, task.big_task, _ALTERNATING)
+            kept = min(bound, candidates)
         return verifier, answer

@@ -32,7 +32,8 @@ from pw_ray.search.result import Checkpoint, Fault, SolveResult, Stats, StepTrac
 from pw_ray.search.schedule import width
 from pw_ray.search.tree import Node, route_views
 from pw_ray.tasks.answers import parse_answer
-from pw_ray.tasks.records import TaskRecord, forced_every_checkpoint
+from pw_ray.tasks.families import forced_every_checkpoint
+from pw_ray.tasks.records import TaskRecord
 from pw_ray.world.actions import Action
 from pw_ray.world.observation import EncodedImage, Observation
 
@@ -118,7 +119,8 @@ def all_evidence(groups: Sequence[Sequence[Node]], cap: int) -> list[Node]:
     """The ``all`` answer evidence: every step's kept nodes, the last :data:`HEAVY_WINDOW`
     steps' alone when they carry :data:`HEAVY_FRAMES` frames or more, then at most ``cap`` nodes
     (0: no cap), each step given an even share of what is left and sampled evenly within it."""
-    frames = sum(len(n.frames) for group in groups for n in group)
+    # a node's frames end with its own post-action image; the released count is of the others
+    frames = sum(max(0, len(n.frames) - 1) for group in groups for n in group)
     if frames >= HEAVY_FRAMES and len(groups) > HEAVY_WINDOW:
         groups = groups[-HEAVY_WINDOW:]
     if cap <= 0 or sum(len(g) for g in groups) <= cap:
@@ -159,7 +161,7 @@ class ParallelWorldSearch:
         final: Checkpoint | None = None
         final_forced = False
         """Whether the final answer's call was a forced choice."""
-        always_forced = forced_every_checkpoint(task)
+        always_forced = self.config.forced_checkpoints == "declared" and forced_every_checkpoint(task)
         groups: list[list[Node]] = []
         """Each step's kept nodes, best first (the ``all`` answer evidence)."""
 
@@ -317,16 +319,14 @@ class ParallelWorldSearch:
         # the candidates offered (all, or an even sample), under their index among ``live``
         ids = even_sample([str(i) for i in range(len(live))], self.config.verifier_candidates)
         offered = [live[int(cid)] for cid in ids]
-        if self.config.verifier_evidence == "candidates":
-            history: list[View] = []
-            candidates = [Candidate(cid, n.view()) for cid, n in zip(ids, offered, strict=True)]
-        else:
-            history = route_views(top)
-            # each candidate is judged against its own parent chain, not only the top route
-            routes = {id(n.parent): tuple(route_views(n.parent)) for n in offered if n.parent is not None}
-            candidates = [
-                Candidate(cid, n.view(), routes.get(id(n.parent), ())) for cid, n in zip(ids, offered, strict=True)
-            ]
+        # ``candidates`` evidence shows the verifier no route history; each candidate still carries
+        # its own parent chain, which the offline verifier measures a view's gain against (the VLM
+        # prompt shows a candidate's actions, not its ancestors' images)
+        history = [] if self.config.verifier_evidence == "candidates" else route_views(top)
+        routes = {id(n.parent): tuple(route_views(n.parent)) for n in offered if n.parent is not None}
+        candidates = [
+            Candidate(cid, n.view(), routes.get(id(n.parent), ())) for cid, n in zip(ids, offered, strict=True)
+        ]
         clock3 = time.perf_counter()
         schedule = self.config.schedule
         fallback: Fallback | None = None

@@ -200,16 +200,6 @@ class TaskRecord(BaseModel):
         return load_task_scene(self, config)
 
 
-FORCED_EVERY_CHECKPOINT = "forced_every_checkpoint"
-"""The ``metadata`` key by which a record asks that every checkpoint answer be a forced choice
-(its family's ``Family.forced_every_checkpoint``); absent means only the final one may be."""
-
-
-def forced_every_checkpoint(task: TaskRecord) -> bool:
-    """Whether ``task``'s record asks for a forced choice at every checkpoint (``true`` only)."""
-    return task.metadata.get(FORCED_EVERY_CHECKPOINT) is True
-
-
 def _maybe_json(value: Any, where: str, rid: Any, field: str) -> Any:
     if not isinstance(value, str):
         return value

@@ -60,13 +60,15 @@ def test_the_verifier_is_offered_only_the_even_sample() -> None:
     assert set(result.steps[1].kept) <= {n["id"] for n in offered}
 
 
-def test_candidates_evidence_shows_the_verifier_no_route() -> None:
+def test_candidates_evidence_shows_the_verifier_no_route_history() -> None:
+    """No history; each candidate still carries its parent chain (which the offline verifier
+    measures gains against and the VLM prompt does not show)."""
     fixed = ScheduleConfig(kind="fixed", fixed_k=2)
     paper, released = Recording(), Recording()
     run(SearchConfig(max_steps=2, schedule=fixed), paper, ScriptedAnswerer(LOW))
     run(SearchConfig(max_steps=2, schedule=fixed, verifier_evidence="candidates"), released, ScriptedAnswerer(LOW))
     assert paper.histories == [[()], [(), (A,)]] and paper.routes[1] == [2] * 6
-    assert released.histories == [[], []] and released.routes == [[0] * 3, [0] * 6]
+    assert released.histories == [[], []] and released.routes == paper.routes
 
 
 def test_top1_route_evidence_drops_the_start_view_and_tells_the_earlier_checkpoints() -> None:
@@ -98,8 +100,9 @@ def test_all_evidence_shows_every_kept_node_and_its_cap_samples_each_step() -> N
 
 
 def _node(i: int, depth: int, frames: int = 0) -> Node:
+    """A node with ``frames`` intermediate frames, then (as pw_ray stores them) its own image."""
     node = Node(i, None, None, depth, b"", "")
-    node.frames = tuple(object() for _ in range(frames))  # type: ignore[misc]
+    node.frames = tuple(object() for _ in range(frames + 1 if frames else 0))  # type: ignore[misc]
     return node
 
 

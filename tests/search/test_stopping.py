@@ -1,17 +1,16 @@
-"""The released code's stop and forcing rules (``search.final_choice``, the record's
-``forced_every_checkpoint``), with scripted agents."""
+"""The released code's stop and forcing rules (``search.final_choice``, ``search.forced_checkpoints``
+with the families' ``forced_every_checkpoint``), with scripted agents."""
 
 from __future__ import annotations
 
 import asyncio
-import dataclasses
 
 import pytest
 
 from pw_ray.config import SearchConfig
 from pw_ray.search.parallel_world import ParallelWorldSearch
-from pw_ray.tasks.families import FAMILIES
-from pw_ray.tasks.records import FORCED_EVERY_CHECKPOINT, TaskRecord, forced_every_checkpoint
+from pw_ray.tasks.families import BY_SLUG, FAMILIES, forced_every_checkpoint
+from pw_ray.tasks.records import TaskRecord
 
 from .fakes import FakeWorld, ScriptedAnswerer, ScriptedVerifier, agents
 from .test_parallel_world import LOW, TASK
@@ -48,24 +47,30 @@ def test_an_early_end_still_asks_the_extra_forced_choice() -> None:
     assert answerer.forces == [False, True] and result.forced
 
 
-def test_a_record_that_asks_forces_every_checkpoint() -> None:
-    forced = TASK.model_copy(update={"metadata": {FORCED_EVERY_CHECKPOINT: True}})
-    assert forced_every_checkpoint(forced) and not forced_every_checkpoint(TASK)
-    answerer = ScriptedAnswerer([("unknown", 0.1), ("straw", 0.5), ("pencil", 0.9)])
-    result = run(SearchConfig(max_steps=5), answerer, forced)
+#: TASK is a Partial Occlusion question, the one subcategory whose family declares the flag
+OCCLUDED = TASK
+#: ... and this one is of no registered family
+OTHER = TASK.model_copy(update={"small_task": "A Subcategory Of No Family"})
+
+
+def test_a_declared_subcategory_is_forced_at_every_checkpoint_only_where_the_profile_says() -> None:
+    assert forced_every_checkpoint(OCCLUDED) and not forced_every_checkpoint(OTHER)
+    script = [("unknown", 0.1), ("straw", 0.5), ("pencil", 0.9)]
+    answerer = ScriptedAnswerer(script)
+    result = run(SearchConfig(max_steps=5, forced_checkpoints="declared"), answerer, OCCLUDED)
     assert answerer.forces == [True, True, True]
     assert (result.stats.stop_reason, result.forced, result.answer) == ("confident", True, "pencil")
-    # only a true value asks: a string is not a flag
-    loose = TASK.model_copy(update={"metadata": {FORCED_EVERY_CHECKPOINT: "yes"}})
-    assert not forced_every_checkpoint(loose)
+    # the paper's profile (the default) forces only the final answer, whatever the family declares
+    paper = ScriptedAnswerer(script)
+    assert run(SearchConfig(max_steps=5), paper, OCCLUDED).forced is False
+    assert paper.forces == [False, False, False]
+    # and a subcategory no family declares is not forced under the released profile either
+    other = ScriptedAnswerer(script)
+    run(SearchConfig(max_steps=5, forced_checkpoints="declared"), other, OTHER)
+    assert other.forces == [False, False, False]
 
 
-def test_a_family_declares_the_flag_in_its_records_and_no_built_in_family_does() -> None:
-    assert not any(f.forced_every_checkpoint for f in FAMILIES)
-    family = FAMILIES[0]
-    plain = family.instance(0).record
-    assert FORCED_EVERY_CHECKPOINT not in plain.metadata
-    flagged = dataclasses.replace(family, forced_every_checkpoint=True).instance(0).record
-    assert forced_every_checkpoint(flagged)
-    rest = {k: v for k, v in flagged.metadata.items() if k != FORCED_EVERY_CHECKPOINT}
-    assert rest == plain.metadata
+def test_only_partial_occlusion_declares_the_flag_and_records_do_not_carry_it() -> None:
+    assert [f.slug for f in FAMILIES if f.forced_every_checkpoint] == ["occlusion"]
+    record = BY_SLUG["occlusion"].instance(0).record
+    assert forced_every_checkpoint(record) and "forced_every_checkpoint" not in record.metadata

@@ -133,6 +133,24 @@ def test_a_large_frontier_is_selected_in_chunks_joined_in_order() -> None:
     assert backend.take("q1").calls == 2
 
 
+def test_a_told_k_over_chunks_is_decided_in_a_final_round_not_by_chunk_order() -> None:
+    prompts: list[Prompt] = []
+
+    async def complete(prompt: Prompt, model: str) -> Reply:
+        # each request keeps its highest ids, best first: the last chunk holds the best
+        prompts.append(prompt)
+        ids = [p.split()[1].rstrip(":") for p in prompt.parts if isinstance(p, str) and p.startswith("Candidate ")]
+        best = sorted(ids, key=int, reverse=True)[:2]
+        return Reply(json.dumps({"selected": best, "reasoning": "r"}), Usage(), model, images=prompt.images)
+
+    backend = VLMBackend(cfg(max_images_per_request=5), complete)
+    candidates = [Candidate(str(i), View((Action(Kind.MOVE_UP),), OBS)) for i in range(8)]
+    selection = asyncio.run(VLMVerifier(backend).select(QUESTION, [View((), OBS)], candidates, keep=2))
+    assert selection.ids == ("7", "6")  # joined in chunk order it would have been ("3", "2")
+    assert len(prompts) == 3 and all(p.images <= 5 for p in prompts)
+    assert all("exactly 2 of them" in p.parts[-1] for p in prompts)
+
+
 @pytest.mark.ray
 def test_parallelworld_over_a_vlm_end_to_end(
     ray_cluster: object, monkeypatch: pytest.MonkeyPatch, tmp_path: Any, caplog: pytest.LogCaptureFixture

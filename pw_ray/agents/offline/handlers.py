@@ -124,12 +124,15 @@ def identify(ev: Evidence) -> AnswerReply:
     option_objects = {p.name for o in ev.question.option_texts for p in by_option(ev.seen, o)}
     refs = [p for p in ev.seen.values() if p.name not in option_objects and mentioned(p, text[at:])]
     words = set(text[at:])
-    first = ev.route[0] if ev.route else None
-    start_seen = ev.views[0] if ev.views else {}
+    # the start view, where the route has it (``answer_evidence: top1-route`` leaves it out, and
+    # then "hidden from it" cannot be judged and constrains nothing)
+    first = ev.route[0] if ev.route and not ev.route[0].actions else None
+    start_seen = ev.views[0] if first is not None else {}
     constraints: list[Callable[[Percept], bool]] = []
     if HIDDEN_WORDS & set(text):
-        # hidden from the first view, and (if the question names occluders) behind one of them
-        constraints.append(lambda p: ev.quality(start_seen.get(p.name)) < 1.0)
+        # hidden from the start view, and (if the question names occluders) behind one of them
+        if first is not None:
+            constraints.append(lambda p: ev.quality(start_seen.get(p.name)) < 1.0)
         if refs and first is not None:
             eye = np.asarray(first.observation.camera.pos)
             v = ev.cal.voxel

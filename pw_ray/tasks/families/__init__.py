@@ -32,6 +32,7 @@ from pw_ray.tasks.families import (
 )
 from pw_ray.tasks.families.base import AnswerForm, Draft, Family, Instance, Witness
 from pw_ray.tasks.families.esi import ESI_TAXONOMY
+from pw_ray.tasks.records import TaskRecord
 
 #: Every family, in the suite's order (records are listed family by family in this order).
 FAMILIES: tuple[Family, ...] = tuple(
@@ -70,4 +71,23 @@ REGISTRY: dict[tuple[str, str], Family] = {f.key: f for f in FAMILIES}
 #: The families by slug (the ``metadata.generator`` of their records).
 BY_SLUG: dict[str, Family] = {f.slug: f for f in FAMILIES}
 
-__all__ = ["BY_SLUG", "ESI_TAXONOMY", "FAMILIES", "REGISTRY", "AnswerForm", "Draft", "Family", "Instance", "Witness"]
+
+def forced_every_checkpoint(task: TaskRecord) -> bool:
+    """Whether ``task``'s subcategory is one its family declares forced at every checkpoint
+    (:attr:`Family.forced_every_checkpoint`); a record of no registered family is not."""
+    family = REGISTRY.get((task.big_task, task.small_task))
+    return family is not None and family.forced_every_checkpoint
+
+
+__all__ = [
+    "BY_SLUG",
+    "ESI_TAXONOMY",
+    "FAMILIES",
+    "REGISTRY",
+    "AnswerForm",
+    "Draft",
+    "Family",
+    "Instance",
+    "Witness",
+    "forced_every_checkpoint",
+]

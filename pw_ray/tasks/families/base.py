@@ -17,7 +17,7 @@ from typing import Any, Literal
 import numpy as np
 
 from pw_ray.tasks.families.routes import CAMERA_BOUNDS, START_CAMERA
-from pw_ray.tasks.records import FORCED_EVERY_CHECKPOINT, TaskRecord
+from pw_ray.tasks.records import TaskRecord
 
 #: How a family's answer is given: yes or no, one of the options, a whole number, or the options
 #: in an order.
@@ -98,10 +98,9 @@ class Family:
     extra_inputs: tuple[str, ...] = ()
     """What agents are given besides the question and the views (e.g. reference images)."""
     forced_every_checkpoint: bool = False
-    """Whether every checkpoint answer is a forced choice, as the released code asks of its
-    occlusion questions (none is yet: only the last one, at the step budget, as for every
-    family). A family that sets it writes ``metadata.forced_every_checkpoint: true`` into its
-    records, which the search reads; the others' records do not carry the key."""
+    """Whether the released code asks every checkpoint of this subcategory as a forced choice (it
+    does for its occlusion questions). Read by the search only where ``search.forced_checkpoints``
+    is ``declared`` (the released profile); records do not carry it, so they keep their bytes."""
 
     @property
     def key(self) -> tuple[str, str]:
@@ -125,8 +124,6 @@ class Family:
             "camera_bounds": CAMERA_BOUNDS,
         }
         metadata: dict[str, Any] = {"generator": self.slug, "tier": self.tier, "seed": seed, "mujoco": mujoco}
-        if self.forced_every_checkpoint:  # only then: the other records keep their bytes
-            metadata[FORCED_EVERY_CHECKPOINT] = True
         raw = {
             "id": f"{self.slug}-{index:03d}",
             "big_task": self.category,

@@ -59,4 +59,6 @@ FAMILY = Family(
     runner_task="occlusion",
     answer_form="option",
     make=make,
+    # parallelworld.py asks its occlusion questions as a forced choice at every checkpoint
+    forced_every_checkpoint=True,
 )
