@@ -1,6 +1,7 @@
 """Accuracy of every method on a task suite with the offline agents, paired, per subcategory.
 
-Methods: Passive Single-View, Active Exploration, ParallelWorld with the alternating schedule and
+Methods: Passive Single-View, Active Exploration (15 steps, at least 1, and at the released
+budget, 30 and 3: "Active 30/3"), ParallelWorld with the alternating schedule and
 with fixed K = 2, 3, 4, and the three as the authors' released code runs them (configs/search/
 *official.yaml: "... released"), all on the same questions. Prints accuracy per method and
 subcategory with n (an abstention counted wrong: every row completes, so this is also the strict
@@ -37,14 +38,16 @@ from pathlib import Path
 from typing import Any
 
 import pw_ray
-from pw_ray.config import RunConfig, ScheduleConfig
+from pw_ray.config import ActiveConfig, RunConfig, ScheduleConfig
 from pw_ray.search.result import SolveResult
 
 PROFILES = Path(__file__).resolve().parents[1] / "configs" / "search"
 
-VARIANTS: dict[str, tuple[str, ScheduleConfig | Path | None]] = {
+VARIANTS: dict[str, tuple[str, ScheduleConfig | ActiveConfig | Path | None]] = {
     "Passive": ("passive", None),
     "Active": ("active", None),
+    # the paper's Active rules at the released budget: the budget's effect apart from the rules'
+    "Active 30/3": ("active", ActiveConfig(max_steps=30, min_steps=3)),
     "PW schedule": ("parallelworld", ScheduleConfig()),
     "PW K=2": ("parallelworld", ScheduleConfig(kind="fixed", fixed_k=2)),
     "PW K=3": ("parallelworld", ScheduleConfig(kind="fixed", fixed_k=3)),
@@ -53,7 +56,8 @@ VARIANTS: dict[str, tuple[str, ScheduleConfig | Path | None]] = {
     "Active released": ("active", PROFILES / "active_official.yaml"),
     "PW released": ("parallelworld", PROFILES / "official.yaml"),
 }
-"""Name -> (method, its width schedule or the profile whose search and active sections it runs)."""
+"""Name -> (method, its width schedule, its Active settings, or the profile whose search and
+active sections it runs)."""
 FIXED = ("PW K=2", "PW K=3", "PW K=4")
 
 
@@ -199,7 +203,10 @@ def main() -> None:
                 per[t.small_task] += 1
                 kept.append(t)
         tasks = kept
-    results: dict[str, list[SolveResult]] = {}
+    # one variant's results at a time: each becomes its rows (and its JSON) before the next runs,
+    # so a run's memory is one variant's trees, not every variant's
+    rows: dict[str, list[Row]] = {}
+    dumped: list[dict[str, Any]] = []
     with pw_ray.ParallelWorld(RunConfig(concurrency=args.concurrency)) as pw:
         base = pw.config
         for name in args.variants:
@@ -207,27 +214,27 @@ def main() -> None:
             if isinstance(setting, Path):
                 profile = RunConfig.from_yaml(setting)
                 pw.config = base.model_copy(update={"search": profile.search, "active": profile.active})
+            elif isinstance(setting, ActiveConfig):
+                pw.config = base.model_copy(update={"active": setting})
             elif setting is not None:
                 pw.config = base.model_copy(update={"search": base.search.model_copy(update={"schedule": setting})})
             else:
                 pw.config = base
             started = time.perf_counter()
-            results[name] = pw.solve_many(tasks, method=method)
-            acc = sum(Row.of(t, r).correct for t, r in zip(tasks, results[name], strict=True)) / len(tasks)
+            results = pw.solve_many(tasks, method=method)
+            rows[name] = [Row.of(t, r) for t, r in zip(tasks, results, strict=True)]
+            if args.json:
+                dumped += [
+                    {"variant": name, "task": t.id, "subcategory": t.small_task, **r.to_dict()}
+                    for t, r in zip(tasks, results, strict=True)
+                ]
+            del results
+            acc = sum(r.correct for r in rows[name]) / len(tasks)
             print(f"{name}: {acc:.1%} of {len(tasks)} ({time.perf_counter() - started:.0f} s)", flush=True)
-    names = list(results)
-    report(
-        [(t.id, t.small_task) for t in tasks],
-        {n: [Row.of(t, r) for t, r in zip(tasks, results[n], strict=True)] for n in names},
-    )
+    report([(t.id, t.small_task) for t in tasks], rows)
     if args.json:
-        rows = [
-            {"variant": n, "task": t.id, "subcategory": t.small_task, **r.to_dict()}
-            for n in names
-            for t, r in zip(tasks, results[n], strict=True)
-        ]
         with open(args.json, "w", encoding="utf-8") as f:
-            json.dump(rows, f, indent=1, default=str)
+            json.dump(dumped, f, indent=1, default=str)
 
 
 def report(tasks: list[tuple[str, str]], results: dict[str, list[Row]]) -> None:

@@ -1,8 +1,8 @@
 # The paper's profile and the authors' released code's, side by side on builtin:mini with the
 # offline agents: each released variant takes its search and active sections from its profile
 # (configs/search/*_official.yaml, paths from the repository root, where pw-ray bench runs).
-# The report's Table 1 groups Passive and Active rows by method, so it mixes the two profiles of
-# each baseline; compare them in the per-variant table and the paired tests, which are per variant.
+# The report's Table 1 has one variant per method, the first listed here (the paper's profile),
+# and says so under it; the per-variant table and the paired tests have every variant.
 agents: offline
 concurrency: 4
 bench:

@@ -58,7 +58,7 @@ def test_a_profile_for_another_method_or_no_file_is_a_config_error(in_root: None
 
 
 def test_the_offline_agents_run_the_released_profile_end_to_end(in_root: None) -> None:
-    """A slice of builtin:mini (one question of three kinds), short searches and small renders:
+    """A slice of builtin:mini (one question of two kinds), short searches and small renders:
     this checks that the profile runs without a key, not its accuracy (benchmarks/offline_accuracy.py)."""
     mini = pw_ray.load_tasks("builtin:mini")
     tasks = [next(t for t in mini if t.small_task == s) for s in ("Partial Occlusion", "Counting w Occlusion")]
@@ -95,6 +95,30 @@ def test_coverage_strict_and_conclusive_accuracy() -> None:
     text = to_markdown(summarize(rows))
     assert "| coverage | strict | conclusive | conclusive accuracy |" in text
     assert "| 80.0% | 40.0% | 75.0% | 66.7% 2/3 |" in text
+
+
+def test_table_1_takes_one_variant_per_method_in_the_runs_order_and_names_them() -> None:
+    from pw_ray.bench.report import summarize, to_markdown
+
+    def row(variant: str, method: str, task: str, correct: bool) -> dict[str, object]:
+        width = "schedule" if method == "parallelworld" else "-"
+        return {
+            "variant": variant, "method": method, "width": width, "category": "c", "subcategory": "s",
+            "task_id": task, "parsed": "x", "correct": correct, "forced": False, "status": "ok",
+        }  # fmt: skip
+
+    # the released Passive's rows come first in the file; the config lists the paper's first
+    rows = [row("Passive (released)", "passive", t, False) for t in "ab"]
+    rows += [row("Passive", "passive", t, True) for t in "ab"]
+    rows += [row("ParallelWorld", "parallelworld", t, True) for t in "ab"]
+    summary = summarize(rows, ["Passive", "ParallelWorld", "Passive (released)"])
+    overall = summary["table1"][-1]
+    assert (overall["Passive"]["k"], overall["Passive"]["n"]) == (2, 2)  # not pooled with the released 0/2
+    assert summary["table1_variants"] == {"Passive": "Passive", "Active": None, "ParallelWorld": "ParallelWorld"}
+    assert "Columns are one variant each (Passive: 'Passive', ParallelWorld: 'ParallelWorld')" in to_markdown(summary)
+    # without the run's order, a method's first row decides; one variant per method needs no note
+    assert summarize(rows)["table1_variants"]["Passive"] == "Passive (released)"
+    assert summarize(rows[2:])["table1_variants"] == {}
 
 
 def test_the_dry_run_estimate_uses_each_variants_profile(in_root: None) -> None:

@@ -47,7 +47,7 @@ def write_report(run_dir: str | Path) -> ReportPaths:
     run_dir = Path(run_dir)
     folder = RunFolder(run_dir)
     rows = [normalize(r.data()) for r in folder.rows()]
-    summary = summarize(rows)
+    summary = summarize(rows, list(folder.meta().variants))
     files: dict[str, bytes] = {
         "summary.json": json.dumps(summary, indent=2).encode(),
         "summary.md": to_markdown(summary).encode(),

@@ -68,6 +68,12 @@ def exclusions_text(summary: dict[str, Any]) -> str:
     )
 
 
+def table1_note(summary: dict[str, Any]) -> str:
+    """Which variant each Table 1 column is, for a run with several variants of one method."""
+    named = ", ".join(f"{label}: {variant!r}" for label, variant in summary["table1_variants"].items() if variant)
+    return f"Columns are one variant each ({named}); the per-variant table has every variant."
+
+
 def to_markdown(summary: dict[str, Any]) -> str:
     lines = ["# Benchmark summary", "", exclusions_text(summary), "", "## Accuracy by method", ""]
     labels = [label for _, label in METHOD_COLUMNS]
@@ -78,6 +84,8 @@ def to_markdown(summary: dict[str, Any]) -> str:
             + " | ".join(accuracy_text(e[label]) for label in labels)
             + " |"
         )
+    if summary["table1_variants"]:
+        lines += ["", table1_note(summary)]
     widths = summary["widths"]
     if widths:
         time = summary["time"]

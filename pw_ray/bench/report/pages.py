@@ -24,6 +24,7 @@ from pw_ray.bench.report.markdown import (
     p_text,
     pct,
     seconds_text,
+    table1_note,
     tokens_text,
 )
 from pw_ray.bench.report.tables import METHOD_COLUMNS
@@ -142,6 +143,8 @@ def index_page(
             ],
         )
     )
+    if summary["table1_variants"]:
+        parts.append(f"<p class='note'>{esc(table1_note(summary))}</p>")
     widths = summary["widths"]
     if widths:
         body = []

@@ -96,16 +96,26 @@ def is_schedule(row: dict[str, Any]) -> bool:
     return has_widths(row) and row["width"] == "schedule"
 
 
-def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """Both tables, the per-variant costs, the paired tests and the failed rows, as plain data."""
+def summarize(rows: Sequence[dict[str, Any]], variant_order: Sequence[str] = ()) -> dict[str, Any]:
+    """Both tables, the per-variant costs, the paired tests and the failed rows, as plain data.
+
+    ``variant_order`` is the run's variants as its config lists them (``run.json``); a method's
+    Table 1 column is its first variant there (its first row's otherwise), so that two profiles
+    of one method (``configs/bench/official.yaml``) are never pooled in one cell."""
     rows = [normalize(r) for r in rows]
     tkey = time_field(rows)
     subs = sorted({(r["category"], r["subcategory"]) for r in rows})
-    # Table 1: the ParallelWorld column is the schedule variant (widths come in table 2)
+    # Table 1: one variant per method; ParallelWorld's is a schedule variant (widths: table 2)
+    order = {name: i for i, name in enumerate(dict.fromkeys([*variant_order, *(r["variant"] for r in rows)]))}
+    eligible = sorted((r for r in rows if not has_widths(r) or is_schedule(r)), key=lambda r: order[r["variant"]])
+    column: dict[str, str] = {}
+    for r in eligible:
+        column.setdefault(r["method"], r["variant"])
     by_method: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
     for r in rows:
-        if not has_widths(r) or is_schedule(r):
+        if column.get(r["method"]) == r["variant"]:
             by_method[(r["method"], r["category"], r["subcategory"])].append(r)
+    others = {column[r["method"]] for r in eligible if r["variant"] != column[r["method"]]}
     table1 = []
     for category, sub in subs:
         entry: dict[str, Any] = {"category": category, "subcategory": sub}
@@ -187,6 +197,8 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "forced_rows": sum(bool(r["forced"]) for r in rows if r["status"] == "ok"),
         "time": {"field": tkey, "label": TIME_FIELDS[tkey][0], "note": TIME_FIELDS[tkey][1]},
         "table1": [*table1, overall1],
+        # each column's variant, named where a method has others that Table 1 leaves out
+        "table1_variants": {label: column.get(method) for method, label in METHOD_COLUMNS} if others else {},
         "widths": widths,
         "table2": table2,
         "per_variant": per_variant,
