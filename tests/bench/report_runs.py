@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from pw_ray.bench.report.tree import FIELDS
 from pw_ray.world.imaging import encode_png, encode_thumbnail
 
 HOSTILE = "<script>alert('x')</script> & \"more\""
@@ -29,6 +31,33 @@ bench:
     - {name: ParallelWorld, method: parallelworld}
     - {name: K=2, method: parallelworld, fixed_k: 2}
 """
+
+
+def page_trees(text: str) -> dict[str, list[dict[str, Any]]]:
+    """A question page's trees as ``tree.js`` reads them: section anchor -> its nodes, every field
+    named (``action``, ``pruned`` and ``image`` as their texts and links) with ``id`` and ``depth``."""
+    trees = {}
+    for anchor, block in re.findall(
+        r"<script type='application/json' class='pw-tree' data-anchor='([^']+)'>(.*?)</script>", text
+    ):
+        assert "<" not in block  # nothing in the data can end the block early
+        data = json.loads(block)
+        nodes = []
+        for k, r in enumerate(data["n"]):
+            node = dict(zip(FIELDS, [*r, *[None] * (len(FIELDS) - len(r))], strict=True))
+            node["id"] = data["ids"][k] if "ids" in data else k
+            node["state"] = node["state"] or 0
+            for key, table in (("action", "s"), ("pruned", "s")):
+                node[key] = None if node[key] is None else data[table][node[key]]
+            node["image"] = None if node["image"] is None else data["p"] + data["i"][node["image"]]
+            nodes.append(node)
+        by_id = {n["id"]: n for n in nodes}
+        for n in nodes:
+            n["depth"], up = 0, by_id.get(n["parent"])
+            while up is not None:
+                n["depth"], up = n["depth"] + 1, by_id.get(up["parent"])
+        trees[anchor] = nodes
+    return trees
 
 
 def row(variant: str, task: str, correct: bool | None, **extra: Any) -> dict[str, Any]:
@@ -205,6 +234,82 @@ def pw_trace(variant: str, task: str) -> dict[str, Any]:
         "route_images": ["route_00.png", "route_01.png", "route_02.png"],
         "thumbnails": {str(n["id"]): f"thumb_{n['id']:04d}.jpg" for n in nodes if n["pruned"] is None},
     }
+
+
+def heavy_trace(variant: str, task: str, steps: int = 15, width: int = 4, actions: int = 36) -> dict[str, Any]:
+    """A trace as a budget-long search leaves it at ``bench.trace: route``: ``width`` nodes kept
+    per step, each with ``actions`` candidates (``steps * width * actions`` nodes), a checkpoint
+    per step, the route's images, and thumbnails of the kept nodes only."""
+    names = [
+        f"place slab_{i % 3} on slab_{(i + 1) % 3} {HOSTILE}" if i % 9 == 0 else f"move_{i}" for i in range(actions)
+    ]
+    nodes = [{"id": 0, "parent": None, "action": None, "depth": 0, "rank": None, "kept": True, "pruned": None}]
+    nodes[0]["duplicate_of"] = None
+    kept, trace_steps = [0], []
+    for step in range(1, steps + 1):
+        children = []
+        for parent in kept:
+            for a in range(actions):
+                duplicate = a == actions - 1
+                children.append(
+                    {
+                        "id": len(nodes),
+                        "parent": parent,
+                        "action": names[a],
+                        "depth": step,
+                        "rank": None if duplicate else len(children),
+                        "kept": False,
+                        "pruned": "duplicate" if duplicate else None,
+                        "duplicate_of": parent if duplicate else None,
+                    }
+                )
+                nodes.append(children[-1])
+        kept = [c["id"] for c in children[:width]]
+        for c in children[:width]:
+            c["kept"] = True
+        seconds = {"probe": 0.0123, "expand": 0.3456, "verify": 0.7891, "replay": 0.0001, "total": 1.1471}
+        trace_steps.append(
+            {
+                "step": step,
+                "width": width,
+                "candidates": len(children),
+                "rendered": len(children) - len(kept),
+                "duplicates": len(kept),
+                "kept": kept,
+                "seconds": seconds,
+            }
+        )
+    route = route_of(nodes, kept[0])
+    return {
+        "variant": variant,
+        "task": {"id": task, "category": "Cat A", "subcategory": "Sub 1", "question": HOSTILE, "options": ["a", "b"]},
+        "result": {
+            "answer": "a",
+            "confidence": 0.0,
+            "reasoning": "forced choice without evidence",
+            "route": [nodes[i]["action"] for i in route[1:]],
+            "stats": {"steps": steps, "stop_reason": "budget", "wall_s": 30.0},
+            "checkpoints": [
+                {"step": s, "answer": "unknown", "confidence": 0.0, "valid": False, "reasoning": "not every item seen"}
+                for s in range(steps + 1)
+            ],
+            "steps": trace_steps,
+            "nodes": nodes,
+        },
+        "route_images": [f"route_{d:02d}.jpg" for d in range(len(route))],
+        "thumbnails": {
+            str(n["id"]): f"route_{n['depth']:02d}.jpg" if n["id"] in route else f"thumb_{n['id']:04d}.jpg"
+            for n in nodes
+            if n["kept"]
+        },
+    }
+
+
+def route_of(nodes: list[dict[str, Any]], leaf: int) -> list[int]:
+    chain = [leaf]
+    while nodes[chain[-1]]["parent"] is not None:
+        chain.append(nodes[chain[-1]]["parent"])
+    return chain[::-1]
 
 
 def write_run(out: Path, rows: list[dict[str, Any]], traces: list[dict[str, Any]]) -> Path:

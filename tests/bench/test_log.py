@@ -41,6 +41,8 @@ from pw_ray.cli import main
 from pw_ray.config import VariantConfig
 from pw_ray.errors import BenchError, RenderError, RunLockedError
 
+from .report_runs import page_trees
+
 FIXTURE = Path(__file__).parent / "fixtures" / "run-0.1.0"
 PASSIVE_FAILED = ("Passive", "occlusion-001")
 K2_OK = ("K=2", "occlusion-000")
@@ -123,8 +125,13 @@ def test_a_0_1_0_folder_reports(old_run: Path, capsys: pytest.CaptureFixture[str
     assert "Passive" in capsys.readouterr().out and (old_run / "report" / "index.html").is_file()
     # its images stay where 0.1.0 wrote them, in the trace folders, and the pages show them there
     (page,) = [p for p in (old_run / "report" / "q").glob("*.html") if "occlusion-000" in p.name]
-    srcs = re.findall(r"<img src='([^']+)'", page.read_text())
-    assert len(srcs) == 3 + 26 + 1 + 1  # K=2: route, thumbnails and a duplicate showing its twin; Passive: start
+    text = page.read_text()
+    srcs = re.findall(r"<img src='([^']+)'", text)
+    assert len(srcs) == 3 + 1  # K=2's route, Passive's start; the tree's images are in its data
+    (nodes,) = page_trees(text).values()
+    thumbs = [n["image"] for n in nodes if n["image"] and n["depth"] > 0]  # the candidates' cards
+    assert len(thumbs) == 26 + 1  # 0.1.0 kept a thumbnail of every candidate; a duplicate shows its twin's
+    srcs += thumbs
     assert all(
         (page.parent / s).resolve().is_file() and "/traces/" in (page.parent / s).resolve().as_posix() for s in srcs
     )

@@ -18,7 +18,7 @@ from pw_ray.bench.log import RunFolder
 from pw_ray.bench.report.stats import sign_test, wilson
 from pw_ray.cli import main
 
-from .report_runs import HOSTILE, TINY_BENCH, failed_row, row, synthetic_run, write_run
+from .report_runs import HOSTILE, TINY_BENCH, failed_row, heavy_trace, page_trees, row, synthetic_run, write_run
 
 ESCAPED = "&lt;script&gt;alert(&#x27;x&#x27;)&lt;/script&gt; &amp; &quot;more&quot;"
 
@@ -230,31 +230,33 @@ def test_question_page_compares_methods_and_draws_the_tree(tmp_path: Path) -> No
     path = report / href.split("#")[0]
     text = path.read_text()
     page = Page(text)
-    assert not page.find("script") and ESCAPED in text and HOSTILE not in text
+    # its only scripts: the report's tree.js and the tree's data, where no text is raw HTML
+    assert [s.get("src") for s in page.find("script")] == [None, "../tree.js"]
+    assert ESCAPED in text and HOSTILE not in text
     assert {"compare"} <= page.ids()
     assert len(page.find("span", "forced")) == 2  # Active's forced answer on a1: its row and its section
-    nodes = page.find("g", "node")
-    edges = page.find("path", "edge")
-    assert len(nodes) == 7 and len(edges) == 6
-    assert {(e["data-parent"], e["data-child"]) for e in edges} == {
-        ("0", "1"),
-        ("0", "2"),
-        ("0", "3"),
-        ("2", "4"),
-        ("2", "5"),
-        ("1", "6"),
+    # the tree, as tree.js draws it: nodes, parent-child edges, the final route, kept and duplicates
+    ((anchor, nodes),) = page_trees(text).items()
+    assert page.find("div", "treebox")[0]["id"] == f"{anchor}-tree" and f"{anchor}-cands" in page.ids()
+    assert len(nodes) == 7 and nodes[-1]["action"] == HOSTILE
+    assert {(n["parent"], n["id"]) for n in nodes if n["parent"] is not None} == {
+        (0, 1),
+        (0, 2),
+        (0, 3),
+        (2, 4),
+        (2, 5),
+        (1, 6),
     }
-    assert {n["data-id"] for n in page.find("g", "route")} == {"0", "2", "4"}  # final top-1 route
-    assert {e["data-child"] for e in page.find("path", "route")} == {"2", "4"}
-    assert {n["data-id"] for n in page.find("g", "kept")} == {"1"}  # kept, not on the final route
-    assert {n["data-id"] for n in page.find("g", "pruned")} == {"5"}
-    # the verifier's order and the candidates' thumbnails (a duplicate shows its twin's)
-    cards = [a for a in page.find("div") if "cand" in a.get("class", "")]
-    assert len(cards) == 6
-    thumbs = [i["src"] for i in page.find("img") if "thumb_" in i["src"]]
+    assert {n["id"] for n in nodes if n["state"] == 2} == {0, 2, 4}  # final top-1 route
+    assert {n["id"] for n in nodes if n["state"] == 1} == {1}  # kept, not on the final route
+    assert [(n["id"], n["pruned"], n["twin"]) for n in nodes if n["pruned"]] == [(5, "duplicate", 0)]
+    assert [n["rank"] for n in nodes] == [None, 1, 0, 2, 0, None, 1]
+    # the candidates' thumbnails (a duplicate shows its twin's)
+    thumbs = [n["image"] for n in nodes if n["depth"] > 0]
+    assert thumbs[4] == nodes[0]["image"]
     # shown where the trace keeps them, not copied into the report
     traces = report.parent / "traces"
-    assert len(thumbs) == 6 and all(_inside(traces, path, s) for s in thumbs)
+    assert len(thumbs) == 6 and all("thumb_" in s and _inside(traces, path, s) for s in thumbs)
     routes = [i["src"] for i in page.find("img") if "route_" in i["src"]]
     assert len(routes) == 3 and all(_inside(traces, path, s) for s in routes)
     assert not [p for p in report.rglob("*") if p.suffix in (".jpg", ".png")]
@@ -264,6 +266,28 @@ def test_question_page_compares_methods_and_draws_the_tree(tmp_path: Path) -> No
         (report / next(a["href"] for a in index.find("a") if a["href"].startswith("q/a3-")).split("#")[0]).read_text()
     )
     assert failed_page.find("span", "fail") and "SceneError" in "".join(failed_page.text)
+
+
+def test_the_page_of_a_question_every_variant_runs_to_the_budget_stays_under_1_mb(tmp_path: Path) -> None:
+    variants = ["Passive", "Active", "ParallelWorld", "K=2"]
+    traces = [heavy_trace(v, "a1") for v in variants[2:]]  # 2 x 2,161 nodes: more than any demo page has
+    paths = write_report(write_run(tmp_path, [row(v, "a1", False) for v in variants], traces))
+    (path,) = (paths.html.parent / "q").glob("*.html")
+    text = path.read_text()
+    assert path.stat().st_size < 1_000_000
+    page, trees = Page(text), page_trees(text)
+    assert sorted(len(nodes) for nodes in trees.values()) == [len(t["result"]["nodes"]) for t in traces]
+    # what the page shows as pictures: the route's images, and each kept node's thumbnail in its card
+    traces_dir = tmp_path / "traces"
+    route = [i["src"] for i in page.find("img") if "route_" in i["src"]]
+    assert len(route) == 2 * 16 and all(_inside(traces_dir, path, s) for s in route)
+    for nodes in trees.values():
+        pictured = {n["id"] for n in nodes if n["image"] and not n["pruned"]}
+        assert pictured == {n["id"] for n in nodes if n["state"]} and len(pictured) == 1 + 15 * 4
+        assert all(_inside(traces_dir, path, n["image"]) for n in nodes if n["image"])
+        assert {n["image"].rsplit("/", 1)[1] for n in nodes if n["state"] == 2} == {
+            f"route_{d:02d}.jpg" for d in range(16)
+        }
 
 
 def test_page_names_cannot_collide_or_leave_the_report(tmp_path: Path) -> None:
@@ -307,13 +331,13 @@ def test_a_real_run_reports_the_tree_thumbnails_and_every_method(tmp_path: Path)
     page = Page(text)
     traces = [t.model_dump() for _, t in RunFolder(out).traces()]
     trees = [t for t in traces if t["result"]["nodes"]]
-    assert len(page.find("svg", "tree")) == len(trees) == 2  # ParallelWorld and K=2
-    assert len(page.find("g", "node")) == sum(len(t["result"]["nodes"]) for t in trees)
-    assert len(page.find("path", "edge")) == sum(len(t["result"]["nodes"]) - 1 for t in trees)
+    drawn = page_trees(text)
+    assert len(page.find("div", "treebox")) == len(drawn) == len(trees) == 2  # ParallelWorld and K=2
+    assert sorted(len(nodes) for nodes in drawn.values()) == sorted(len(t["result"]["nodes"]) for t in trees)
     for trace in trees:
         rendered = [n for n in trace["result"]["nodes"] if n["pruned"] is None]
         assert len(rendered) > 1 and set(trace["thumbnails"]) == {str(n["id"]) for n in rendered}
-    images = [i["src"] for i in page.find("img")]
+    images = [i["src"] for i in page.find("img")] + [n["image"] for t in drawn.values() for n in t if n["image"]]
     for src in images:
         assert _inside(out / "traces" / "images", page_path, src), src
     # each image is stored once per question: the variants' start views are one file

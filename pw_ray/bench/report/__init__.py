@@ -1,8 +1,8 @@
 """``pw-ray report``: the paper's tables from ``results.jsonl`` alone, plots and an HTML report.
 
 Modules: ``data`` (rows as flat dicts, CSV), ``stats`` (Wilson intervals, exact paired tests),
-``tables`` (the summary), ``markdown`` (summary.md), ``plots`` (SVG), ``treesvg`` (the search
-tree) and ``pages`` (HTML). The run folder is read through :class:`~pw_ray.bench.log.RunFolder`;
+``tables`` (the summary), ``markdown`` (summary.md), ``plots`` (SVG), ``tree`` (the search
+tree, drawn by a script from data in the page) and ``pages`` (HTML). The run folder is read through :class:`~pw_ray.bench.log.RunFolder`;
 what it builds (:class:`ReportPaths` and ``report/``) is output, never the log, and is written
 through :meth:`~pw_ray.bench.log.RunFolder.write_outputs` too.
 """
@@ -20,9 +20,10 @@ from pw_ray.bench.log import RunFolder
 from pw_ray.bench.report.browse import browse_body, index_data
 from pw_ray.bench.report.data import COLUMNS, load_results, normalize, to_csv
 from pw_ray.bench.report.markdown import to_markdown
-from pw_ray.bench.report.pages import STYLE, index_page, page, question_page, slug
+from pw_ray.bench.report.pages import STYLE, TREE_SCRIPT, index_page, page, question_page, slug
 from pw_ray.bench.report.plots import accuracy_vs_time
 from pw_ray.bench.report.tables import summarize
+from pw_ray.bench.report.tree import SCRIPT
 
 __all__ = ["COLUMNS", "ReportPaths", "load_results", "summarize", "to_csv", "to_markdown", "write_report"]
 
@@ -81,6 +82,7 @@ def write_report(run_dir: str | Path) -> ReportPaths:
     index = index_page(summary, folder.meta().data(), sorted(plots), questions, rows_by_key, variants)
     files["report/index.html"] = index.encode()
     files["report/style.css"] = STYLE.encode()
+    files[f"report/{TREE_SCRIPT}"] = SCRIPT.encode()
     files["report/questions.js"] = index_data(questions, rows_by_key, variants, [f"v-{slug(v)}" for v in variants])
     files["report/questions.html"] = page("pw_ray benchmark report: questions", browse_body(len(questions))).encode()
     folder.write_outputs(files)

@@ -2,7 +2,8 @@
 
 Every text that comes from a task, a model or an error is escaped. Pages link to files inside the
 run folder only: the report's own, and the trace images in ``traces/``. The index lists the
-first questions itself; ``questions.html`` browses all of them (:mod:`.browse`).
+first questions itself; ``questions.html`` browses all of them (:mod:`.browse`). A question
+page's trees and candidates are data that ``tree.js`` draws (:mod:`.tree`).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from pw_ray.bench.report.markdown import (
     tokens_text,
 )
 from pw_ray.bench.report.tables import METHOD_COLUMNS
-from pw_ray.bench.report.treesvg import route_ids, tree_svg
+from pw_ray.bench.report.tree import route_ids, tree_block
 
 STYLE = """
 body{font-family:system-ui,sans-serif;margin:2em;color:#222;max-width:1400px}
@@ -51,12 +52,20 @@ svg.tree g.node.pruned circle{fill:#fff;stroke-dasharray:2 2}svg.tree g.node.pru
 .gallery{display:flex;flex-wrap:wrap;gap:6px;margin:4px 0 12px}
 .cand{border:1px solid #ccc;border-radius:4px;padding:3px;font-size:11px;width:110px;background:#fafafa}
 .cand.kept{border-color:#6aa5e8;background:#eef6ff}.cand.route{border:2px solid #d18f00;background:#fff7e0}
-.cand img{display:block;max-width:104px;max-height:104px;margin:0 auto 2px}
+div.cand img{display:block;max-width:104px;max-height:104px;margin:0 auto 2px}
 .route img{max-width:240px;border:1px solid #ccc;margin:2px}
 pre.reason{white-space:pre-wrap;margin:0;font-size:90%;max-width:60em}
+table.steps td,table.checks td:nth-child(odd){text-align:right;font-variant-numeric:tabular-nums}
+table.steps td:nth-child(6),table.checks td:nth-child(5){text-align:left}
+table.checks td:nth-child(5){white-space:pre-wrap;font-family:monospace;font-size:90%;max-width:60em}
 td.v-c{color:#1a7f37}td.v-w{color:#c62828}td.v-f{background:#fde0e0}td.v-n,td.v-na{color:#777}
 """
 
+
+TREE_SCRIPT = "tree.js"
+"""The report's file that draws every question page's trees and candidates (:data:`.tree.SCRIPT`)."""
+
+NO_SCRIPT = "<noscript><p class='na'>The tree and the candidates are drawn by tree.js: allow scripts.</p></noscript>"
 
 FAILED_SHOWN = 200
 """Failed rows the index lists (a run failing everywhere must not make the index huge)."""
@@ -72,12 +81,14 @@ def esc(value: Any) -> str:
     return escape(str(value), quote=True)
 
 
-def page(title: str, body: str, root: str = "") -> str:
-    """An HTML page; ``root`` leads from it to the report folder, where ``style.css`` (:data:`STYLE`,
-    one file rather than a copy in each of thousands of pages) lies."""
+def page(title: str, body: str, root: str = "", scripts: Sequence[str] = ()) -> str:
+    """An HTML page; ``root`` leads from it to the report folder, where ``style.css`` (:data:`STYLE`)
+    and the ``scripts`` it runs at its end lie (one file each rather than a copy in each of
+    thousands of pages)."""
+    run = "".join(f"<script src='{root}{name}'></script>" for name in scripts)
     return (
         f"<!doctype html><html lang='en'><head><meta charset='utf-8'><title>{esc(title)}</title>"
-        f"<link rel='stylesheet' href='{root}style.css'></head><body>{body}</body></html>"
+        f"<link rel='stylesheet' href='{root}style.css'></head><body>{body}{run}</body></html>"
     )
 
 
@@ -105,9 +116,10 @@ def acc_html(cell: dict[str, Any] | None) -> str:
     )
 
 
-def _table(table_id: str, caption: str, head: Sequence[str], body: Sequence[str]) -> str:
+def _table(table_id: str, caption: str, head: Sequence[str], body: Sequence[str], cls: str = "") -> str:
+    attrs = f"id='{table_id}'" + (f" class='{cls}'" if cls else "")
     return (
-        f"<table id='{table_id}'><caption>{esc(caption)}</caption><thead><tr>"
+        f"<table {attrs}><caption>{esc(caption)}</caption><thead><tr>"
         + "".join(f"<th>{esc(h)}</th>" for h in head)
         + "</tr></thead><tbody>"
         + "".join(body)
@@ -320,7 +332,8 @@ def question_page(
     parts.append(_table("compare", "Every method on this question", head, body))
     for variant, row, trace, src in entries:
         parts.append(_variant_section(variant, row, trace, src))
-    return page(f"{task['id']}", "".join(parts), root="../")
+    trees = any(trace is not None and trace.result.get("nodes") for _, _, trace, _ in entries)
+    return page(f"{task['id']}", "".join(parts), root="../", scripts=[TREE_SCRIPT] if trees else [])
 
 
 def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | None, src: ImageLinks) -> str:
@@ -344,7 +357,6 @@ def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | No
         parts.append(f"<p><b>Reasoning:</b></p><pre class='reason'>{esc(result['reasoning'])}</pre>")
     nodes = result.get("nodes") or []
     steps = result.get("steps") or []
-    thumbs = trace.thumbnails
     by_id = {n["id"]: n for n in nodes}
     final_leaf = steps[-1]["kept"][0] if steps and steps[-1].get("kept") else None
     final = route_ids(nodes, final_leaf)
@@ -364,7 +376,7 @@ def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | No
             "<h3>Tree</h3><p class='note'>gray: a candidate not kept · blue: kept at its step · gold: the final top-1 route · "
             "hollow, struck: a duplicate world, neither rendered nor ranked · #n: the verifier's rank</p>"
         )
-        parts.append(f"<div class='treebox'>{tree_svg(nodes, final, lambda i: f'#{anchor}-n{i}')}</div>")
+        parts.append(f"<div class='treebox' id='{anchor}-tree'>{NO_SCRIPT}</div>")
     if steps:
         keys = sorted({k for s in steps for k in s.get("seconds", {})}, key=lambda k: (k == "total", k))
         parts.append(
@@ -373,37 +385,19 @@ def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | No
                 "Per step: width, candidates and timings (s)",
                 ["step", "K", "candidates", "rendered", "duplicates", "kept", *keys],
                 [
-                    f"<tr><td class='num'>{s['step']}</td><td class='num'>{s['width']}</td><td class='num'>{s['candidates']}</td>"
-                    f"<td class='num'>{s['rendered']}</td><td class='num'>{s['duplicates']}</td>"
+                    f"<tr><td>{s['step']}</td><td>{s['width']}</td><td>{s['candidates']}</td>"
+                    f"<td>{s['rendered']}</td><td>{s['duplicates']}</td>"
                     f"<td>{esc(', '.join(by_id[i]['action'] or 'start' if i in by_id else str(i) for i in s['kept']))}</td>"
-                    + "".join(f"<td class='num'>{number_text(s.get('seconds', {}).get(k), 3)}</td>" for k in keys)
+                    + "".join(f"<td>{number_text(s.get('seconds', {}).get(k), 3)}</td>" for k in keys)
                     + "</tr>"
                     for s in steps
                 ],
+                cls="steps",
             )
         )
     if nodes:
-        parts.append("<h3>Candidates in the verifier's order</h3>")
-        for depth in sorted({n["depth"] for n in nodes if n["depth"] > 0}):
-            ranked = sorted(
-                (n for n in nodes if n["depth"] == depth),
-                key=lambda n: (n["rank"] is None, n["rank"] if n["rank"] is not None else 0, n["id"]),
-            )
-            cards = []
-            for n in ranked:
-                cls = "cand" + (" route" if n["id"] in final else " kept" if n["kept"] else "")
-                thumb = thumbs.get(str(n["id"])) or (
-                    thumbs.get(str(n.get("duplicate_of"))) if n.get("duplicate_of") is not None else None
-                )
-                link = src(thumb) if thumb else None
-                img = f"<img src='{esc(link)}' alt='node {n['id']}'>" if link else ""
-                rank = "duplicate" if n["pruned"] else ("unranked" if n["rank"] is None else f"#{n['rank'] + 1}")
-                parent = by_id.get(n["parent"]) if n["parent"] is not None else None
-                cards.append(
-                    f"<div class='{cls}' id='{anchor}-n{n['id']}'>{img}<b>{esc(rank)}</b> {esc(n['action'])}"
-                    f"<br><span class='note'>from {esc((parent or {}).get('action') or 'start')}</span></div>"
-                )
-            parts.append(f"<h4>step {depth}</h4><div class='gallery'>{''.join(cards)}</div>")
+        parts.append(f"<h3>Candidates in the verifier's order</h3><div id='{anchor}-cands'></div>")
+        parts.append(tree_block(anchor, trace, final, src))
     checkpoints = result.get("checkpoints") or []
     if checkpoints:
         parts.append(
@@ -412,10 +406,11 @@ def _variant_section(variant: str, row: dict[str, Any] | None, trace: Trace | No
                 "Checkpoints: the answer agent at each step",
                 ["step", "answer", "confidence", "valid", "reasoning"],
                 [
-                    f"<tr><td class='num'>{esc(c['step'])}</td><td>{esc(c['answer'])}</td><td class='num'>{number_text(c['confidence'], 2)}</td>"
-                    f"<td>{'yes' if c['valid'] else 'no'}</td><td><pre class='reason'>{esc(c.get('reasoning', ''))}</pre></td></tr>"
+                    f"<tr><td>{esc(c['step'])}</td><td>{esc(c['answer'])}</td><td>{number_text(c['confidence'], 2)}</td>"
+                    f"<td>{'yes' if c['valid'] else 'no'}</td><td>{esc(c.get('reasoning', ''))}</td></tr>"
                     for c in checkpoints
                 ],
+                cls="checks",
             )
         )
     if trace.route_images:
