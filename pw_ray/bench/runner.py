@@ -25,6 +25,7 @@ from pw_ray.agents.vlm import Ledger
 from pw_ray.bench import identity
 from pw_ray.bench.log import RESULTS, Row, RowError, RunFolder, RunMeta, RunSession, TraceTask, now
 from pw_ray.bench.progress import BenchProgress
+from pw_ray.bench.report.tree import route_ids
 from pw_ray.client import ParallelWorld, SolveProgress
 from pw_ray.config import RunConfig, ScheduleConfig, SearchConfig, VariantConfig
 from pw_ray.errors import BenchError, ConfigError, Interrupted, one_line
@@ -391,7 +392,26 @@ def _write_trace(folder: RunFolder, variant: VariantConfig, task: TaskRecord, re
         options=task.options,
         answer=task.answer,
     )
-    route = result.route_images
+    route, thumbnails = result.route_images, result.thumbnails
     if level == "route":  # the size the question page shows them at; full keeps them as rendered
         route = [encode_thumbnail(decode_image(image), ROUTE_SIDE) for image in route]
-    folder.write_trace(variant.name, about, result.to_dict(), route, result.thumbnails)
+        thumbnails = shown_thumbnails(result, route)
+    folder.write_trace(variant.name, about, result.to_dict(), route, thumbnails)
+
+
+def shown_thumbnails(result: SolveResult, route: Sequence[bytes]) -> dict[int, bytes]:
+    """The node images a ``route`` trace keeps: what the question page shows as pictures.
+
+    A node kept at its step keeps its thumbnail; a node of the final route shows its route image
+    instead (the same view, larger, stored anyway, so it costs no file). A candidate that was not
+    kept keeps none: nine in ten candidates are not, and their thumbnails were most of a run's
+    bytes; the trace and the tree still hold their action, rank and parent.
+    """
+    nodes, steps = result.nodes, result.steps
+    top = steps[-1].kept[0] if steps and steps[-1].kept else None
+    chain = route_ids(nodes, top)
+    # route_images holds one image per node of the final route, root first; a route whose images
+    # do not match its nodes one to one (a method that records none) keeps its thumbnails
+    pictures = dict(zip(chain, route, strict=True)) if len(chain) == len(route) else {}
+    kept = {n["id"] for n in nodes if n["kept"]}
+    return {i: pictures.get(i, jpeg) for i, jpeg in result.thumbnails.items() if i in kept}

@@ -16,6 +16,7 @@ from pw_ray import RunConfig
 from pw_ray.bench import COLUMNS, BenchError, load_results, run_bench, summarize, to_csv, write_report
 from pw_ray.bench.log import RunFolder
 from pw_ray.bench.report.stats import sign_test, wilson
+from pw_ray.bench.report.tree import route_ids
 from pw_ray.cli import main
 
 from .report_runs import HOSTILE, TINY_BENCH, failed_row, heavy_trace, page_trees, row, synthetic_run, write_run
@@ -335,8 +336,12 @@ def test_a_real_run_reports_the_tree_thumbnails_and_every_method(tmp_path: Path)
     assert len(page.find("div", "treebox")) == len(drawn) == len(trees) == 2  # ParallelWorld and K=2
     assert sorted(len(nodes) for nodes in drawn.values()) == sorted(len(t["result"]["nodes"]) for t in trees)
     for trace in trees:
-        rendered = [n for n in trace["result"]["nodes"] if n["pruned"] is None]
-        assert len(rendered) > 1 and set(trace["thumbnails"]) == {str(n["id"]) for n in rendered}
+        # the default level keeps pictures of the kept nodes only; the route's nodes show its images
+        nodes = trace["result"]["nodes"]
+        kept = {str(n["id"]) for n in nodes if n["kept"]}
+        assert len(kept) > 1 and set(trace["thumbnails"]) == kept < {str(n["id"]) for n in nodes if not n["pruned"]}
+        chain = route_ids(nodes, trace["result"]["steps"][-1]["kept"][0])
+        assert [trace["thumbnails"][str(i)] for i in chain] == trace["route_images"]
     images = [i["src"] for i in page.find("img")] + [n["image"] for t in drawn.values() for n in t if n["image"]]
     for src in images:
         assert _inside(out / "traces" / "images", page_path, src), src
