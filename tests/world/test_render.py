@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
+from PIL import Image
 
 from pw_ray import Simulator
 from pw_ray.config import RenderConfig, WorldConfig
 from pw_ray.errors import RenderError
 from pw_ray.tasks import load_tasks
 from pw_ray.world import decode_image, encode_jpeg, encode_png
+from pw_ray.world.imaging import encode_thumbnail
 
 
 @pytest.fixture(scope="module")
@@ -63,6 +67,17 @@ def test_png_round_trip_and_jpeg(sim: Simulator) -> None:
     assert np.array_equal(decode_image(encode_png(rgb)), rgb)
     jpeg = encode_jpeg(rgb)
     assert jpeg[:2] == b"\xff\xd8" and decode_image(jpeg).shape == rgb.shape
+
+
+def test_a_thumbnail_is_an_optimized_jpeg_of_the_same_pixels(sim: Simulator) -> None:
+    rgb = sim.reset().observation.rgb
+    thumb = encode_thumbnail(rgb, 48)
+    small = Image.fromarray(rgb)
+    small.thumbnail((48, 48))
+    plain = io.BytesIO()
+    small.save(plain, format="JPEG", quality=80)  # the same encoding, without optimized Huffman tables
+    assert max(decode_image(thumb).shape[:2]) == 48
+    assert np.array_equal(decode_image(thumb), decode_image(plain.getvalue())) and len(thumb) < len(plain.getvalue())
 
 
 def test_rgb_only_config(world_config: WorldConfig) -> None:
