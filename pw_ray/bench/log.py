@@ -237,8 +237,10 @@ def safe_name(text: str) -> str:
     return f"{slug}-{hashlib.sha256(text.encode()).hexdigest()[:10]}"
 
 
-#: A trace larger than this (bytes of JSON) is written gzipped, as ``trace.json.gz``.
-GZIP_OVER = 32 * 1024
+#: A trace larger than this (bytes of JSON) is written gzipped, as ``trace.json.gz``: a search's
+#: nodes repeat their keys and action names, so gzip keeps about a tenth; a trace smaller than a
+#: file system block (a Passive row's) stays plain, to read as it is.
+GZIP_OVER = 4 * 1024
 
 #: The first bytes of every JPEG file (its SOI marker).
 JPEG_MAGIC = b"\xff\xd8"
