@@ -26,6 +26,8 @@ is 0 (a candidate not kept), 1 (kept at its step) or 2 (on the final top-1 route
 at their default (0 for ``state``, null for the others) are left out. A node's id is its place in
 the list, as the search numbers them, unless the block lists ``ids``; its depth is that of its
 parent plus one."""
+DEFAULTS = (None, None, None, 0, None, None, None)
+"""Each field's value where a node leaves it out."""
 
 
 def route_ids(nodes: Sequence[dict[str, Any]], leaf: int | None) -> list[int]:
@@ -63,12 +65,12 @@ def tree_block(anchor: str, trace: Trace, final_route: Sequence[int], src: Calla
             None if not n["pruned"] else texts.setdefault(str(n["pruned"]), len(texts)),
             n.get("duplicate_of"),
         ]
-        while row and row[-1] == (0 if len(row) == FIELDS.index("state") + 1 else None):
+        while row and row[-1] == DEFAULTS[len(row) - 1]:
             row.pop()
         rows.append(row)
     # a question's images lie in one folder: its path is written once
     folder = posixpath.commonpath([posixpath.dirname(link) for link in links]) if links else ""
-    prefix = f"{folder}/" if folder else ""
+    prefix = f"{folder}/" if folder and all(link.startswith(f"{folder}/") for link in links) else ""
     data: dict[str, Any] = {"s": list(texts), "p": prefix, "i": [link[len(prefix) :] for link in links], "n": rows}
     ids = [n["id"] for n in nodes]
     if ids != list(range(len(ids))):
