@@ -1,10 +1,14 @@
 """Results folder sizes and the report index at scale, measured side by side in one run.
 
 ``sizes``: a demo-like slice (configs/bench/mini.yaml's six variants on the first ``--limit``
-questions of builtin:mini, offline agents, default 320x240) is run into a fresh folder by this
-checkout and, with ``--baseline DIR``, by the checkout in DIR (another pw_ray, e.g. main), each in
-its own process; then the bytes on disk per row: the traces, the report, and the whole folder.
-Goal (issue 31): at most 50 KB per row at the default trace level.
+questions of builtin:mini, offline agents, default 320x240; ``--limit 0``: all 38) is run into a
+fresh folder by this checkout and, with ``--baseline DIR``, by the checkout in DIR (another
+pw_ray, e.g. main), each in its own process; then the bytes of the files per row: the traces,
+the report, and the whole folder, and the largest question page. ``--demo`` runs what ``make
+demo`` runs instead: configs/bench/first-look.yaml, then all of mini.yaml, into one folder (228
+rows; about 11 minutes per checkout on 2 idle cores). ``--folder DIR`` measures a results folder
+that is already there (e.g. one a fresh clone's ``make demo`` wrote) and runs nothing.
+Goals (issue 31): at most 50 KB per row at the default trace level, every question page under 1 MB.
 
 ``index``: a synthetic run of ``--rows`` rows (default 20,000: 7 variants x 2,858 questions,
 no traces) gets its report; the bytes of the index page, the question browser and its JSON
@@ -12,7 +16,8 @@ index, and, in headless Chromium (Debian's chromium and chromium-driver), the ti
 navigation to the index loaded and to the browser's first page of questions drawn, best of
 ``--loads``. Goal: under 2 s.
 
-    python benchmarks/report_bench.py sizes [--limit 2] [--baseline /path/to/other/checkout] [--levels none,route,full]
+    python benchmarks/report_bench.py sizes [--limit 2] [--demo] [--baseline /path/to/other/checkout] [--levels none,route,full]
+    python benchmarks/report_bench.py sizes --folder runs/mini [--folder /other/runs/mini]
     python benchmarks/report_bench.py index [--rows 20000] [--loads 3] [--baseline /path/to/other/checkout]
 """
 
@@ -36,7 +41,7 @@ from pathlib import Path
 from pw_ray import RunConfig
 from pw_ray.bench import run_bench, write_report
 config = RunConfig.from_yaml(sys.argv[1])
-bench = {"limit": int(sys.argv[3]), **({"trace": sys.argv[4]} if len(sys.argv) > 4 else {})}
+bench = {"limit": int(sys.argv[3]) or None, **({"trace": sys.argv[4]} if len(sys.argv) > 4 else {})}
 config = config.model_copy(update={"bench": config.bench.model_copy(update=bench)})
 run_bench(config, Path(sys.argv[2]), progress=False)
 write_report(Path(sys.argv[2]))
@@ -47,54 +52,76 @@ def _bytes(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) if path.exists() else 0
 
 
+def _apparent(path: Path) -> int:
+    """What ``du -sb`` counts: the files and the folders themselves (a folder entry is 4 KB or more)."""
+    return path.stat().st_size + sum(p.stat().st_size for p in path.rglob("*"))
+
+
 def _files(path: Path) -> int:
     return sum(1 for p in path.rglob("*") if p.is_file()) if path.exists() else 0
 
 
-def run_slice(checkout: Path, out: Path, limit: int, level: str | None = None) -> dict[str, float]:
-    """Run the slice with the pw_ray of ``checkout`` into ``out`` (at trace ``level``, where it
-    has the setting); its sizes."""
+def run_slice(checkout: Path, out: Path, limit: int, level: str | None = None, demo: bool = False) -> dict[str, float]:
+    """Run the slice (or, with ``demo``, make demo's two configs) with the pw_ray of ``checkout``
+    into ``out``, at trace ``level`` where it has the setting; its sizes."""
     env = {**os.environ, "PYTHONPATH": str(checkout), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    configs = [("first-look.yaml", 0), ("mini.yaml", 0)] if demo else [("mini.yaml", limit)]
     started = time.perf_counter()
-    subprocess.run(
-        [
-            sys.executable,
-            "-c",
-            RUN,
-            str(checkout / "configs/bench/mini.yaml"),
-            str(out),
-            str(limit),
-            *([level] if level else []),
-        ],
-        env=env,
-        check=True,
-        cwd=checkout,
-    )
-    took = time.perf_counter() - started
+    for name, questions in configs:
+        command = [sys.executable, "-c", RUN, str(checkout / "configs/bench" / name), str(out), str(questions)]
+        subprocess.run([*command, *([level] if level else [])], env=env, check=True, cwd=checkout)
+    return {**measure(out), "seconds": time.perf_counter() - started}
+
+
+def measure(out: Path) -> dict[str, float]:
+    """The bytes of a results folder's files per row (and with its folders, as ``du -sb`` counts);
+    the largest question page."""
     rows = sum(1 for line in (out / "results.jsonl").read_text().splitlines() if line.strip())
     total = _bytes(out)
+    pages = sorted((p.stat().st_size, p.name) for p in (out / "report" / "q").glob("*.html"))
+    if pages:
+        print(f"{out}: largest question page {pages[-1][1]}")
     return {
         "rows": rows,
-        "seconds": took,
         "traces_kb_per_row": _bytes(out / "traces") / rows / 1024,
+        "images_kb_per_row": _bytes(out / "traces" / "images") / rows / 1024,
         "report_kb_per_row": _bytes(out / "report") / rows / 1024,
         "total_kb_per_row": total / rows / 1024,
         "total_mb": total / 2**20,
+        "du_sb_kb_per_row": _apparent(out) / rows / 1024,
         "files": _files(out),
+        "largest_page_kb": pages[-1][0] / 1024 if pages else 0,
+        "pages_over_1mb": sum(1 for size, _ in pages if size >= 1_000_000),
     }
 
 
 def sizes(args: argparse.Namespace) -> None:
-    runs: dict[str, tuple[Path, str | None]] = {}
-    if args.baseline:
-        runs["baseline"] = (Path(args.baseline).resolve(), None)
-    for level in args.levels.split(","):
-        runs["this" if level == "route" else level] = (ROOT, level)
     results = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        for name, (checkout, level) in runs.items():
-            results[name] = run_slice(checkout, Path(tmp) / name, args.limit, level)
-    keys = ["rows", "traces_kb_per_row", "report_kb_per_row", "total_kb_per_row", "total_mb", "files", "seconds"]
+    if args.folder:
+        for i, folder in enumerate(args.folder):
+            results[f"folder {i + 1}"] = {**measure(Path(folder)), "seconds": 0.0}
+    else:
+        runs: dict[str, tuple[Path, str | None]] = {}
+        if args.baseline:
+            runs["baseline"] = (Path(args.baseline).resolve(), None)
+        for level in args.levels.split(","):
+            runs["this" if level == "route" else level] = (ROOT, level)
+        with tempfile.TemporaryDirectory() as tmp:
+            for name, (checkout, level) in runs.items():
+                results[name] = run_slice(checkout, Path(tmp) / name, args.limit, level, args.demo)
+    keys = [
+        "rows",
+        "traces_kb_per_row",
+        "images_kb_per_row",
+        "report_kb_per_row",
+        "total_kb_per_row",
+        "total_mb",
+        "du_sb_kb_per_row",
+        "files",
+        "largest_page_kb",
+        "pages_over_1mb",
+        "seconds",
+    ]
     print(f"{'':20s}" + "".join(f"{n:>12s}" for n in results))
     for key in keys:
         print(f"{key:20s}" + "".join(f"{results[n][key]:12.1f}" for n in results))
@@ -102,7 +129,9 @@ def sizes(args: argparse.Namespace) -> None:
         ratio = results["this"]["total_kb_per_row"] / results["baseline"]["total_kb_per_row"]
         print(f"bytes per row, this / baseline: {ratio:.3f}")
     if "this" in results:
-        print(f"goal: total_kb_per_row <= 50 at the default trace level: {results['this']['total_kb_per_row'] <= 50}")
+        this = results["this"]
+        print(f"goal: total_kb_per_row <= 50 at the default trace level: {this['total_kb_per_row'] <= 50}")
+        print(f"goal: every question page under 1 MB: {this['pages_over_1mb'] == 0}")
     print(json.dumps(results))
 
 
@@ -174,7 +203,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="mode", required=True)
     s = sub.add_parser("sizes")
-    s.add_argument("--limit", type=int, default=2, help="questions of builtin:mini (default 2: 12 rows)")
+    s.add_argument("--limit", type=int, default=2, help="questions of builtin:mini (default 2: 12 rows; 0: all 38)")
+    s.add_argument("--demo", action="store_true", help="run make demo's first-look.yaml, then all of mini.yaml")
+    s.add_argument("--folder", action="append", help="measure this results folder instead of running (repeatable)")
     s.add_argument("--baseline", help="another checkout to run the same slice with (e.g. /work/main)")
     s.add_argument(
         "--levels", default="route", help="bench.trace levels of this checkout to run (e.g. none,route,full)"
