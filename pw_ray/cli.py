@@ -275,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--trace",
         choices=("none", "route", "full"),
         help="what each row keeps for the report (same as --set bench.trace=...): none; route, the default: "
-        "tree, route images, candidate thumbnails; full: candidate images at the render size",
+        "tree, route images, thumbnails of the kept nodes; full: every candidate's image at the render size",
     )
     bench.add_argument("--limit", type=int, metavar="N", help="at most N tasks per suite (same as --set bench.limit=N)")
     bench.add_argument(

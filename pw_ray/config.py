@@ -274,8 +274,9 @@ class SearchConfig(_Section):
     ``pw-ray bench`` writes them next to each trace, and turns this on unless the config sets it."""
     thumbnails: int = Field(0, ge=0, le=1280)
     """Keep a JPEG of every rendered candidate, at most this many pixels on its longer side, in
-    ``SolveResult.thumbnails``; 0 = off. ``pw-ray bench`` writes them next to each trace for the
-    report's tree: 96 unless the config sets it, and none where ``route_images`` is off."""
+    ``SolveResult.thumbnails``; 0 = off. ``pw-ray bench`` makes them for the report's candidates:
+    96 unless the config sets it, and none where ``route_images`` is off; its traces store those of
+    the kept nodes (``bench.trace: route``) or all of them (``full``)."""
 
 
 class ActiveConfig(_Section):
@@ -472,10 +473,11 @@ class BenchConfig(_Section):
     trace: Literal["none", "route", "full"] = "route"
     """What each (variant, question) keeps beside its row (``--trace``): ``none`` nothing (the
     report has its tables and verdicts, the question pages no tree or images); ``route`` what the
-    report shows: the tree, route, checkpoints, the route's images and a JPEG thumbnail of every
-    candidate (``search.thumbnails``, 96 pixels unless set); ``full`` the same with every
-    candidate's image at the render size. Images are stored once per question; sizes per row
-    are in docs/report.md."""
+    report shows: the tree (every candidate's action, rank and parent), route, checkpoints, the
+    route's images, and a JPEG thumbnail of each node kept at its step (``search.thumbnails``, 96
+    pixels unless set; a node of the final route shows its route image); ``full`` the same with
+    every candidate's image, kept or not, at the render size. Images are stored once per
+    question; sizes per row are in docs/report.md."""
 
     @model_validator(mode="before")
     @classmethod
