@@ -377,6 +377,14 @@ class ProviderConfig(_Section):
     temperature: float | None = Field(None, ge=0, le=2)
     """Sampling temperature; unset sends none, so the model's default applies. OpenAI reasoning
     models (GPT-5 family, o-series) accept only their default (1); Anthropic accepts 0 to 1."""
+    policy_temperature: float | None = Field(None, ge=0, le=2)
+    """The Active policy's calls only: their temperature in place of ``temperature`` (the
+    released Active samples its policy at 0.2, every other call at 0). The same models refuse
+    it as refuse ``temperature``."""
+    policy_top_p: float | None = Field(None, gt=0, le=1)
+    """The Active policy's calls only: nucleus sampling's ``top_p`` (the released Active's 0.9);
+    unset sends none. OpenAI reasoning models accept none but the default (1); Anthropic takes
+    one of temperature and top_p, not both, and only on models that take sampling."""
     reasoning_effort: Literal["none", "minimal", "low", "medium", "high", "xhigh"] | None = None
     """``reasoning_effort`` for models that reason (OpenAI GPT-5 family and o-series, Gemini);
     unset sends none. Not every model accepts every value (see docs/vlm.md)."""

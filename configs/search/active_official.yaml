@@ -8,5 +8,8 @@ active:
   invalid_action: default move   # the parse fallback's move_forward (an unreadable reply still stops)
   force: abstained     # force_final_choice only when the resolved answer is "not sure"
 # The released policy samples at temperature 0.2, top_p 0.9 with 1024 output tokens, its forced
-# choice at temperature 0 with 512; pw_ray has one provider.temperature and max_tokens for every
-# call, so only the token limit of the policy is kept here (the provider's default, 1024).
+# choice at temperature 0 with 512. pw_ray has one max_tokens for every call (the provider's
+# default, 1024, is the policy's) and provider.policy_temperature / policy_top_p for the policy's
+# calls: set `provider: {policy_temperature: 0.2, policy_top_p: 0.9}` for a model that takes
+# sampling (vllm, gemini, glm presets). They are not set here because OpenAI's GPT-5 family and
+# Anthropic's current API refuse sampling, and the preflight refuses them there.

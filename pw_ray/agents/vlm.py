@@ -18,7 +18,7 @@ import json
 import math
 from collections.abc import Awaitable, Callable, Sequence
 from contextlib import AbstractContextManager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from pw_ray.agents.base import ActiveReply, Agents, AnswerReply, Candidate, Earlier, Question, Selection, View, scoped
@@ -177,7 +177,7 @@ class VLMBackend:
             except VLMResponseError:
                 if attempt == 0:
                     hint = REPAIR + json.dumps(prompt.schema or {})
-                    current = Prompt(prompt.system, (*prompt.parts, hint), prompt.schema, prompt.schema_name)
+                    current = replace(prompt, parts=(*prompt.parts, hint))
         ledger.invalid_replies += 1
         return None
 
@@ -388,7 +388,7 @@ def active_prompt(
     parts = [*_question_parts(question), *_earlier_parts(earlier), *_route_parts(backend, history)]
     parts.append("Executable actions: " + "; ".join(_names(actions)) + f"; {STOP}")
     parts.append('Return {"action": "...", "reasoning": "...", "answer": "...", "confidence": 0.0-1.0}.')
-    return Prompt(ACTIVE_SYSTEM, tuple(parts), ACTIVE_SCHEMA, "step")
+    return Prompt(ACTIVE_SYSTEM, tuple(parts), ACTIVE_SCHEMA, "step", policy=True)
 
 
 def _earlier_parts(earlier: Sequence[Earlier]) -> list[str | Image]:

@@ -38,7 +38,7 @@ from typing import Any
 from pw_ray.agents.backends import provider_for
 from pw_ray.bench.log import RUN_META, Row
 from pw_ray.config import RunConfig, SearchConfig, VariantConfig
-from pw_ray.methods import flatten, method_named
+from pw_ray.methods import flatten, method_named, without_added_defaults
 from pw_ray.tasks.records import BUILTIN_SCENE_PREFIX, TaskRecord
 
 #: Settings that never change a row's result (dotted prefixes, within the sections below).
@@ -60,6 +60,11 @@ NON_RESULT_KEYS = (
 )
 
 
+#: Provider settings added after rows were written, at the values that send what those rows sent
+#: (so that the rows keep their identity until one is set).
+PROVIDER_ADDED = {"provider.policy_temperature": None, "provider.policy_top_p": None}
+
+
 def _digest(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:16]
 
@@ -75,7 +80,7 @@ def variant_settings(config: RunConfig, variant: VariantConfig, search: SearchCo
     out.update(method_named(variant.method).settings(config.model_copy(update={"search": search})))
     provider = provider_for(agents, config)
     if provider is not None:
-        out.update(flatten("provider", provider.model_dump(mode="json")))
+        out.update(without_added_defaults(flatten("provider", provider.model_dump(mode="json")), PROVIDER_ADDED))
     return {k: v for k, v in sorted(out.items()) if not _under(k, NON_RESULT_KEYS)}
 
 

@@ -12,7 +12,7 @@ from typing import get_args
 from pw_ray.config import MethodName
 from pw_ray.errors import ConfigError
 from pw_ray.methods.active import ActiveMethod
-from pw_ray.methods.base import METHODS, Calls, Method, flatten, method_named, register
+from pw_ray.methods.base import METHODS, Calls, Method, flatten, method_named, register, without_added_defaults
 from pw_ray.methods.parallelworld import ParallelWorldMethod
 from pw_ray.methods.passive import PassiveMethod
 
@@ -32,4 +32,5 @@ __all__ = [
     "PassiveMethod",
     "flatten",
     "method_named",
+    "without_added_defaults",
 ]

@@ -111,14 +111,14 @@ def check_options(cfg: ProviderConfig, model: str) -> None:
     """Refuse request options that the service rejects for ``model`` (before any call)."""
     dialect = cfg.effective_dialect
     where = f"provider {cfg.name!r}, model {model!r}"
+    _check_sampling(cfg, model, where, "provider.temperature", cfg.temperature, None)
+    if model == cfg.answer_model and (cfg.policy_temperature is not None or cfg.policy_top_p is not None):
+        # the Active policy asks the answer model; its temperature falls back to the provider's
+        temperature = cfg.policy_temperature if cfg.policy_temperature is not None else cfg.temperature
+        name = "provider.policy_temperature" if cfg.policy_temperature is not None else "provider.temperature"
+        _check_sampling(cfg, model, where, name, temperature, cfg.policy_top_p)
     if dialect == "openai":
-        if is_openai_reasoning(model):
-            if cfg.temperature is not None and cfg.temperature != 1.0:
-                raise ConfigError(
-                    f"{where}: provider.temperature = {cfg.temperature:g}, but OpenAI reasoning models (GPT-5 "
-                    "family, o-series) accept only the default temperature (1); remove provider.temperature"
-                )
-        elif cfg.reasoning_effort is not None:
+        if not is_openai_reasoning(model) and cfg.reasoning_effort is not None:
             raise ConfigError(
                 f"{where}: provider.reasoning_effort is set, but {model!r} is not a reasoning model and OpenAI "
                 "rejects the argument for it; remove provider.reasoning_effort"
@@ -131,21 +131,10 @@ def check_options(cfg: ProviderConfig, model: str) -> None:
             )
         if cfg.reasoning_effort == "none" and GEMINI_ALWAYS_THINKING.search(model):
             raise ConfigError(f"{where}: this Gemini model cannot turn thinking off (reasoning_effort 'none')")
-    elif dialect == "anthropic":
-        if cfg.temperature is not None and not anthropic_takes_sampling(model, cfg.anthropic_version):
-            raise ConfigError(
-                f"{where}: provider.temperature is set, but under anthropic-version {cfg.anthropic_version} this "
-                "model accepts no sampling parameters (the API answers 400); remove provider.temperature"
-            )
-        if cfg.temperature is not None and cfg.temperature > 1.0:
-            raise ConfigError(f"{where}: provider.temperature = {cfg.temperature:g}; Anthropic accepts 0 to 1")
-        if cfg.reasoning_effort is not None:
-            raise ConfigError(f"{where}: the Anthropic Messages API has no reasoning_effort; remove it")
-    elif dialect == "zhipu":
-        if cfg.temperature is not None and not 0.0 < cfg.temperature <= 1.0:
-            raise ConfigError(f"{where}: provider.temperature = {cfg.temperature:g}; Zhipu accepts (0, 1]")
-        if cfg.reasoning_effort is not None:
-            raise ConfigError(f"{where}: Zhipu's API has no reasoning_effort; use provider.extra_body.thinking")
+    elif dialect == "anthropic" and cfg.reasoning_effort is not None:
+        raise ConfigError(f"{where}: the Anthropic Messages API has no reasoning_effort; remove it")
+    elif dialect == "zhipu" and cfg.reasoning_effort is not None:
+        raise ConfigError(f"{where}: Zhipu's API has no reasoning_effort; use provider.extra_body.thinking")
     check_extra_body(cfg)
     limit = LIMITS[dialect].max_images
     if limit is not None and cfg.max_images_per_request > limit:
@@ -153,6 +142,41 @@ def check_options(cfg: ProviderConfig, model: str) -> None:
             f"provider {cfg.name!r}: provider.max_images_per_request = {cfg.max_images_per_request}, but "
             f"{dialect} accepts at most {limit} images per request"
         )
+
+
+def _check_sampling(
+    cfg: ProviderConfig, model: str, where: str, name: str, temperature: float | None, top_p: float | None
+) -> None:
+    """Refuse a call's sampling where ``model``'s service rejects it; ``name`` is the setting
+    the temperature comes from (``provider.temperature`` or ``provider.policy_temperature``)."""
+    dialect = cfg.effective_dialect
+    if dialect == "openai" and is_openai_reasoning(model):
+        if temperature is not None and temperature != 1.0:
+            raise ConfigError(
+                f"{where}: {name} = {temperature:g}, but OpenAI reasoning models (GPT-5 "
+                f"family, o-series) accept only the default temperature (1); remove {name}"
+            )
+        if top_p is not None and top_p != 1.0:
+            raise ConfigError(
+                f"{where}: provider.policy_top_p = {top_p:g}, but OpenAI reasoning models (GPT-5 family, "
+                "o-series) accept only the default top_p (1); remove provider.policy_top_p"
+            )
+    elif dialect == "anthropic":
+        for setting, value in ((name, temperature), ("provider.policy_top_p", top_p)):
+            if value is not None and not anthropic_takes_sampling(model, cfg.anthropic_version):
+                raise ConfigError(
+                    f"{where}: {setting} is set, but under anthropic-version {cfg.anthropic_version} this "
+                    f"model accepts no sampling parameters (the API answers 400); remove {setting}"
+                )
+        if temperature is not None and temperature > 1.0:
+            raise ConfigError(f"{where}: {name} = {temperature:g}; Anthropic accepts 0 to 1")
+        if temperature is not None and top_p is not None:
+            raise ConfigError(
+                f"{where}: {name} and provider.policy_top_p are both set, but Anthropic takes one of "
+                "temperature and top_p, not both; remove one"
+            )
+    elif dialect == "zhipu" and temperature is not None and not 0.0 < temperature <= 1.0:
+        raise ConfigError(f"{where}: {name} = {temperature:g}; Zhipu accepts (0, 1]")
 
 
 def check_extra_body(cfg: ProviderConfig) -> None:

@@ -38,6 +38,8 @@ class Prompt:
     parts: tuple[str | Image, ...]
     schema: dict[str, Any] | None = None
     schema_name: str = "reply"
+    policy: bool = False
+    """An Active policy call: sampled with ``provider.policy_temperature`` / ``policy_top_p``."""
 
     @property
     def images(self) -> int:
@@ -186,8 +188,7 @@ def openai_body(prompt: Prompt, model: str, cfg: ProviderConfig) -> dict[str, An
         # OpenAI deprecated max_tokens, and its reasoning models reject it; vLLM and Gemini document max_tokens
         ("max_completion_tokens" if dialect == "openai" else "max_tokens"): cfg.max_tokens,
     }
-    if cfg.temperature is not None:
-        body["temperature"] = cfg.temperature
+    body.update(sampling(prompt, cfg))
     if cfg.reasoning_effort is not None:
         body["reasoning_effort"] = cfg.reasoning_effort
     if prompt.schema is not None and cfg.structured_output:
@@ -200,6 +201,16 @@ def openai_body(prompt: Prompt, model: str, cfg: ProviderConfig) -> dict[str, An
                 "json_schema": {"name": prompt.schema_name, "schema": prompt.schema, "strict": True},
             }
     return {**body, **cfg.extra_body}
+
+
+def sampling(prompt: Prompt, cfg: ProviderConfig) -> dict[str, float]:
+    """The call's sampling fields: ``provider.temperature``, or on an Active policy call its own
+    ``policy_temperature`` (where set) and ``policy_top_p``; unset ones are not sent."""
+    temperature = cfg.policy_temperature if prompt.policy and cfg.policy_temperature is not None else cfg.temperature
+    out = {} if temperature is None else {"temperature": temperature}
+    if prompt.policy and cfg.policy_top_p is not None:
+        out["top_p"] = cfg.policy_top_p
+    return out
 
 
 def _with_schema(prompt: Prompt) -> str:
@@ -241,8 +252,7 @@ def anthropic_body(prompt: Prompt, model: str, cfg: ProviderConfig) -> dict[str,
         "system": _with_schema(prompt),
         "messages": [{"role": "user", "content": blocks}],
     }
-    if cfg.temperature is not None:  # the preflight refused it for models that do not take it
-        body["temperature"] = cfg.temperature
+    body.update(sampling(prompt, cfg))  # the preflight refused it for models that do not take it
     return {**body, **cfg.extra_body}
 
 

@@ -54,6 +54,15 @@ def test_only_settings_that_change_results_are_identity() -> None:
     assert model != _hashes(apply_sets(base, ["agents=vlm"]))
 
 
+def test_the_policys_sampling_is_identity_once_set_and_absent_while_unset() -> None:
+    vlm = apply_sets(RunConfig(), ["agents=vlm"])
+    variant = vlm.bench.variants[0]
+    unset = variant_settings(vlm, variant, variant_search(vlm, variant))
+    assert not any(k.startswith("provider.policy_") for k in unset)  # rows written before keep their hash
+    sampled = _hashes(apply_sets(vlm, ["provider.policy_temperature=0.2"]))
+    assert all(sampled[n] != h for n, h in _hashes(vlm).items())
+
+
 def test_passive_rows_depend_on_the_threshold_that_forces_their_choice() -> None:
     base = RunConfig()
     lower = _hashes(apply_sets(base, ["active.threshold=0.3"]))

@@ -202,6 +202,16 @@ def check_chat(body: Any, headers: dict[str, str], dialect: str, api_key: str | 
                 "temperature",
                 "unsupported_value",
             )
+    if "top_p" in body:
+        p = body["top_p"]
+        if not isinstance(p, (int, float)) or isinstance(p, bool) or not 0 <= p <= 1:
+            raise (
+                _openai_error(f"Invalid 'top_p': {p!r} is not between 0 and 1.", "top_p", "invalid_value")
+                if dialect == "openai"
+                else err("top_p must be between 0 and 1")
+            )
+        if reasoning and p != 1:
+            raise _openai_error("Unsupported parameter: 'top_p' is not supported with this model.", "top_p")
     if "reasoning_effort" in body:
         effort = body["reasoning_effort"]
         if dialect == "openai" and not reasoning:
@@ -453,6 +463,10 @@ def check_messages(body: Any, headers: dict[str, str], api_key: str | None) -> N
         t = body["temperature"]
         if not isinstance(t, (int, float)) or isinstance(t, bool) or not 0 <= t <= 1:
             raise _anthropic_error("temperature: Input should be less than or equal to 1")
+    if "temperature" in body and "top_p" in body:
+        raise _anthropic_error(
+            "`temperature` and `top_p` cannot both be specified for this model. Please use only one."
+        )
     system = body.get("system")
     if not (system is None or isinstance(system, str)) and (
         not isinstance(system, list) or any(not isinstance(b, dict) or b.get("type") != "text" for b in system)

@@ -116,6 +116,15 @@ def test_run_config_provider_keys_merge_over_the_preset() -> None:
     assert resolve_provider(config, "vlm") == config.provider
 
 
+#: A model that takes sampling: Claude 4.6 under the older anthropic-version
+OLD_CLAUDE = {
+    "anthropic_version": "2023-06-01",
+    "answer_model": "claude-sonnet-4-6",
+    "verifier_model": "claude-sonnet-4-6",
+}
+ANTHROPIC_KEY = {"ANTHROPIC_API_KEY": "k"}
+
+
 @pytest.mark.parametrize(
     ("name", "provider", "env", "message"),
     [
@@ -124,6 +133,10 @@ def test_run_config_provider_keys_merge_over_the_preset() -> None:
         ("openai", {"temperature": 0.0}, {"OPENAI_API_KEY": "k"}, "accept only the default temperature"),
         ("gemini", {"reasoning_effort": "none"}, {"GEMINI_API_KEY": "k"}, "cannot turn thinking off"),
         ("vllm", {"max_images_per_request": 4}, {}, None),
+        ("openai", {"policy_top_p": 0.9}, {"OPENAI_API_KEY": "k"}, "accept only the default top_p"),
+        # Claude 4.6 under the older API version takes sampling, but one of temperature and top_p
+        ("anthropic", {**OLD_CLAUDE, "policy_temperature": 0.2, "policy_top_p": 0.9}, ANTHROPIC_KEY, "not both"),
+        ("anthropic", {**OLD_CLAUDE, "policy_top_p": 0.9}, ANTHROPIC_KEY, None),
     ],
 )
 def test_preflight_refuses_in_one_line_before_anything_starts(

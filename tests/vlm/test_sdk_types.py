@@ -21,9 +21,10 @@ from openai.types.shared.chat_model import ChatModel
 from pw_ray.agents.base import Candidate, Question, View
 from pw_ray.agents.vlm import VLMBackend, vlm_agents
 from pw_ray.config import ActiveConfig, ProviderConfig
+from pw_ray.errors import ConfigError
 from pw_ray.search.baselines import active
 from pw_ray.vlm.client import VLMClient
-from pw_ray.vlm.presets import load_preset, merge, preset_names
+from pw_ray.vlm.presets import load_preset, merge, preflight, preset_names
 from pw_ray.world.actions import Action, Kind
 from pw_ray.world.imaging import encode_png
 from pw_ray.world.observation import EncodedImage
@@ -99,6 +100,38 @@ def test_every_request_of_every_preset_conforms_to_the_sdk_request_type(name: st
         assert problems(arrival.body, preset.effective_dialect, extra=extra) == []
         images = [p for m in arrival.body["messages"] if isinstance(m["content"], list) for p in m["content"]]
         assert any(p["type"] in ("image", "image_url") for p in images)
+
+
+#: The released Active's policy sampling, and the presets whose answer model accepts it
+POLICY = {"policy_temperature": 0.2, "policy_top_p": 0.9}
+SAMPLES_THE_POLICY = {"gemini", "glm", "vllm"}
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_the_policys_own_sampling_goes_on_its_calls_only_where_the_model_takes_it(name: str) -> None:
+    preset = load_preset(name)
+    keyed = bool(preset.api_key_env)
+    with LoopbackServer(
+        dialect=preset.effective_dialect, api_key=TEST_API_KEY if keyed else None, responder=_responder
+    ) as server:
+        local = {"base_url": server.url, "api_key_env": "PW_TEST_API_KEY" if keyed else "", "max_retries": 0}
+        provider = merge(preset, ProviderConfig.model_validate({**local, **POLICY}))
+        if name not in SAMPLES_THE_POLICY:
+            # OpenAI's reasoning models and Anthropic's current API refuse sampling: one line, no request
+            with pytest.raises(ConfigError, match=r"provider\.policy_(temperature|top_p)") as refused:
+                preflight(provider)
+            assert "\n" not in str(refused.value)
+            return
+        preflight(provider)
+        asyncio.run(_every_kind_of_request(provider))
+    assert server.rejected == [], json.dumps([a.rejected for a in server.rejected])[:2000]
+    policy = [a.body for a in server.arrivals if "Executable actions" in "\n".join(_texts(a.body))]
+    others = [a.body for a in server.arrivals if "Executable actions" not in "\n".join(_texts(a.body))]
+    assert policy and others
+    assert all((b["temperature"], b["top_p"]) == (0.2, 0.9) for b in policy)
+    assert all("top_p" not in b and b.get("temperature") == preset.temperature for b in others)
+    for body in server.arrivals:  # top_p is a field of the OpenAI SDK's request type
+        assert problems(body.body, preset.effective_dialect, extra=set(preset.extra_body)) == []
 
 
 @pytest.mark.parametrize(
