@@ -377,7 +377,20 @@ def height(ev: Evidence) -> AnswerReply:
     )
     if open_ended:
         return AnswerReply(pick, 0.5, reasoning + "; not every base and top has been seen")
-    margin = abs(heights[pick] - heights[ordered[1]]) if len(ordered) > 1 else math.inf
+    return _measured_pick(ev, options, heights, ordered, reasoning)
+
+
+def _measured_pick(
+    ev: Evidence,
+    options: Sequence[tuple[str, Percept | None]],
+    values: dict[str, float],
+    ordered: Sequence[str],
+    reasoning: str,
+) -> AnswerReply:
+    """The first of ``ordered`` (options by a measured value), as sure as its margin over the
+    runner-up is against the measurement's noise (the largest footprint) and the worst view."""
+    pick = ordered[0]
+    margin = abs(values[pick] - values[ordered[1]]) if len(ordered) > 1 else math.inf
     seen = [p for _, p in options if p is not None]
     sigma = max(ev.footprint(p) for p in seen)
     return AnswerReply(
@@ -406,12 +419,7 @@ def elevation(ev: Evidence) -> AnswerReply:
     reasoning = "standing at " + ", ".join(f"{o} {h * 100:.1f} cm" for o, h in levels.items())
     if unsure:
         return AnswerReply(pick, 0.5, reasoning + "; not every base has been seen")
-    margin = abs(levels[pick] - levels[ordered[1]]) if len(ordered) > 1 else math.inf
-    seen = [p for _, p in options if p is not None]
-    sigma = max(ev.footprint(p) for p in seen)
-    return AnswerReply(
-        pick, confidence(margin=margin, sigma=sigma, quality=min(ev.quality(p) for p in seen)), reasoning
-    )
+    return _measured_pick(ev, options, levels, ordered, reasoning)
 
 
 def relation(ev: Evidence) -> AnswerReply:
