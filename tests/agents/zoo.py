@@ -137,9 +137,17 @@ class Support:
         return 0.03 * self.scale
 
 
+#: A drawn support and its MJCF.
+Layout = Callable[[np.random.Generator], tuple[Support, str]]
+
+
 def _table(rng: np.random.Generator) -> tuple[Support, str]:
     hx, hy = float(rng.uniform(0.4, 0.9)), float(rng.uniform(0.3, 0.6))
-    top = float(rng.uniform(0.6, 0.9))
+    return table(hx, hy, float(rng.uniform(0.6, 0.9)))
+
+
+def table(hx: float, hy: float, top: float) -> tuple[Support, str]:
+    """A table of half extent ``hx`` by ``hy`` with its top at ``top``."""
     legs = "".join(
         f'<geom type="box" size=".03 .03 {top / 2 - 0.02:.4f}" pos="{x:.3f} {y:.3f} {top / 2 - 0.02:.4f}" rgba="{WOOD}"/>'
         for x in (-hx + 0.05, hx - 0.05)
@@ -160,7 +168,11 @@ def _table(rng: np.random.Generator) -> tuple[Support, str]:
 
 
 def _room(rng: np.random.Generator) -> tuple[Support, str]:
-    rx, ry = float(rng.uniform(1.5, 5.0)), float(rng.uniform(1.5, 5.0))
+    return room(float(rng.uniform(1.5, 5.0)), float(rng.uniform(1.5, 5.0)))
+
+
+def room(rx: float, ry: float) -> tuple[Support, str]:
+    """A walled room of half extent ``rx`` by ``ry``."""
     walls = "".join(
         f'<geom type="box" size="{sx:.3f} {sy:.3f} .6" pos="{x:.3f} {y:.3f} .6" rgba="{WALL}"/>'
         for sx, sy, x, y in (
@@ -612,13 +624,15 @@ MAKERS: dict[str, Callable[[Scene, int], Body]] = {
 }
 
 
-def instance(seed: int, index: int) -> TaskRecord:
+def instance(seed: int, index: int, layout: Layout | None = None) -> TaskRecord:
     """Instance ``index`` of the draw ``seed``: relation ``RELATIONS[index % 10]``, on a table or
-    in a room as the seed draws; the same record, byte for byte, for the same arguments."""
+    in a room as the seed draws (or on ``layout``'s support: a benchmark's fixed scene size);
+    the same record, byte for byte, for the same arguments."""
     relation = RELATIONS[index % len(RELATIONS)]
     for attempt in range(ATTEMPTS):
         rng = np.random.default_rng([seed, index, attempt])
-        support, base = (_table if rng.random() < 0.5 else _room)(rng)
+        drawn = _table if rng.random() < 0.5 else _room
+        support, base = (layout or drawn)(rng)
         sc = Scene(support, rng)
         try:
             body = MAKERS[relation](sc, index // len(RELATIONS))

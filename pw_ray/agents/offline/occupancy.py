@@ -17,6 +17,7 @@ unobserved-voxel count, which treats unknown space as see-through).
 
 from __future__ import annotations
 
+import functools
 import math
 import weakref
 from dataclasses import dataclass
@@ -49,11 +50,9 @@ class Grid:
 
     def mask(self, region: Region) -> np.ndarray:
         """Flat mask of the voxels whose centres lie in ``region`` (its union of parts)."""
-        if not region.parts:
-            return np.ones(self.size, dtype=bool)
         axes = [(np.arange(n) + lo + 0.5) * self.voxel for n, lo in zip(self.shape, self.lo, strict=True)]
         out = np.zeros(self.shape, dtype=bool)
-        for plo, phi in region.parts:
+        for plo, phi in region.parts or ((region.lo, region.hi),):
             inside = [(a >= plo[i]) & (a <= phi[i]) for i, a in enumerate(axes)]
             out |= inside[0][:, None, None] & inside[1][None, :, None] & inside[2][None, None, :]
         return out.ravel()
@@ -140,8 +139,26 @@ def dilate(mask: np.ndarray) -> np.ndarray:
 _SCANS: weakref.WeakKeyDictionary[Observation, dict[Grid, Scan]] = weakref.WeakKeyDictionary()
 
 
+@functools.lru_cache(maxsize=8)
+def _centres(grid: Grid) -> np.ndarray:
+    """World coordinates of every voxel centre of ``grid``, in flat order (read-only)."""
+    axes = [(np.arange(n) + lo + 0.5) * grid.voxel for n, lo in zip(grid.shape, grid.lo, strict=True)]
+    out = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3).astype(np.float32)
+    out.setflags(write=False)
+    return out
+
+
 def scan(obs: Observation, grid: Grid, cal: Calibration = CALIBRATION) -> Scan:
-    """Ray-carve ``obs``'s depth into ``grid`` (cached per image and grid)."""
+    """Carve ``obs``'s depth into ``grid`` (cached per image and grid).
+
+    A voxel is seen free when its centre lies in front of the surface its pixel shows by more
+    than half a voxel diagonal, measured along that surface's normal (from the neighbouring depth
+    pixels): then no part of the voxel reaches the surface, however the surface is inclined,
+    so a ray grazing a surface does not carve the voxels that surface lies in. A voxel is seen
+    occupied when a surface point the image measured lies in it. Each voxel is projected into
+    the image once (the projective integration of KinectFusion, Newcombe et al. 2011), so the
+    cost is the grid's size, which :func:`budgeted` bounds, and not the rays' lengths.
+    """
     per_obs = _SCANS.setdefault(obs, {})
     if grid in per_obs:
         return per_obs[grid]
@@ -153,29 +170,35 @@ def scan(obs: Observation, grid: Grid, cal: Calibration = CALIBRATION) -> Scan:
     cam = obs.camera
     origin = np.asarray(cam.pos, dtype=float)
     lo, hi = grid.world_lo, grid.world_hi
-    # one ray per voxel at the region's distance: finer would re-count voxels, coarser skip them
+    height, width = obs.depth.shape
+    focal = focal_pixels(obs)
+    # one measured point per voxel at the grid's distance: finer re-counts voxels, coarser skips them
     distance = max(float(np.linalg.norm((lo + hi) / 2 - origin)), grid.voxel)
-    stride = max(1, int(grid.voxel * focal_pixels(obs) / distance))
-    sampled = np.s_[::stride, ::stride]
-    grid_rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, *obs.depth.shape)[sampled]
-    grid_hits = world_points(obs, sampled)
-    assert grid_hits is not None  # the image has depth
-    rays, hits = grid_rays.reshape(-1, 3), grid_hits.reshape(-1, 3)
-    depth = obs.depth[sampled].reshape(-1).astype(np.float64)
-    enter, leave = _clip(origin, rays, lo, hi)
-    # Free space ends where the ray comes within half a voxel diagonal of the surface it hit
-    # (measured along the surface normal, from the neighbouring depth pixels): a ray grazing a
-    # surface must not carve the voxels that surface lies in.
-    normal = _normals(grid_hits).reshape(-1, 3)
-    length = np.linalg.norm(rays, axis=1)
-    incidence = np.abs(np.einsum("ij,ij->i", normal, rays)) / length
-    band = 0.5 * math.sqrt(3) * grid.voxel / np.maximum(incidence, 1e-3)
-    before = depth - band / length
-    points, _, _ = _march(origin, rays, enter, np.minimum(leave, before), grid.voxel)
-    occupied_mask = grid.hit(grid.flat(hits))
-    occupied = np.flatnonzero(occupied_mask)
-    free = np.flatnonzero(grid.hit(grid.flat(points)) & ~occupied_mask)
-    result = Scan(free, occupied)
+    stride = max(1, int(grid.voxel * focal / distance))
+    hits = world_points(obs, np.s_[::stride, ::stride])
+    assert hits is not None  # the image has depth
+    normals = _normals(hits)
+    occupied_mask = grid.hit(grid.flat(hits.reshape(-1, 3)))
+    # every voxel centre in the camera's frame (in single precision: millimetres at 10 m are
+    # far below a voxel): depth along the optical axis, then image column and row
+    y, p = math.radians(cam.yaw), math.radians(cam.pitch)
+    forward = np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
+    left = np.array([-math.sin(y), math.cos(y), 0.0])
+    basis = np.stack([forward, -left, np.cross(forward, left)]).astype(np.float32)
+    local = (_centres(grid) - origin.astype(np.float32)) @ basis.T
+    z = local[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u, v = local[:, 1] / z, local[:, 2] / z
+    col, row = u * np.float32(focal) + np.float32(width / 2), np.float32(height / 2) - v * np.float32(focal)
+    seen = np.flatnonzero((z > 1e-6) & (col >= 0) & (col < width) & (row >= 0) & (row < height))
+    c, r, u, v = col[seen].astype(np.intp), row[seen].astype(np.intp), u[seen], v[seen]
+    # the surface's normal in the camera's frame, dotted with each centre's ray (1, u, v): the
+    # centre's distance from the surface's plane is its distance along the ray times that
+    n = (normals.astype(np.float32) @ basis.T)[r // stride, c // stride]
+    clearance = (obs.depth[r, c] - z[seen]) * np.abs(n[:, 0] + n[:, 1] * u + n[:, 2] * v)
+    seen_free = seen[clearance > 0.5 * math.sqrt(3) * grid.voxel]
+    free = seen_free[~occupied_mask[seen_free]]
+    result = Scan(free, np.flatnonzero(occupied_mask))
     per_obs[grid] = result
     return result
 
@@ -202,6 +225,21 @@ class OccupancyMap:
         self.observed = np.zeros(grid.size, dtype=bool)
         self.region = grid.mask(region) if region is not None else np.ones(grid.size, dtype=bool)
         """The voxels gains are counted over."""
+
+    def copy(self) -> OccupancyMap:
+        """An independent map holding the same evidence, to integrate more into."""
+        out = OccupancyMap.__new__(OccupancyMap)
+        out.grid, out.region = self.grid, self.region
+        out.logodds, out.observed = self.logodds.copy(), self.observed.copy()
+        return out
+
+    def over(self, region: np.ndarray) -> OccupancyMap:
+        """This map counting gains over another flat voxel mask (the evidence is shared, not
+        copied: integrate into a :meth:`copy`, never into a view)."""
+        out = OccupancyMap.__new__(OccupancyMap)
+        out.grid, out.region = self.grid, region
+        out.logodds, out.observed = self.logodds, self.observed
+        return out
 
     @property
     def state(self) -> np.ndarray:

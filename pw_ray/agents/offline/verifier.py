@@ -20,7 +20,8 @@ from pw_ray.agents.base import Candidate, Question, Selection, View
 from pw_ray.agents.offline._thread import measure
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.kinds import MEASURED_NAMES, classify, needs_interaction
-from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
+from pw_ray.agents.offline.memory import memory_of
+from pw_ray.agents.offline.occupancy import OccupancyMap, scan
 from pw_ray.agents.offline.scene import Region, by_option, region, subjects
 from pw_ray.agents.perception import merge, perceive
 from pw_ray.world.actions import Kind
@@ -44,10 +45,7 @@ def route_map(
         box = region(question, route, merge(perceive(v.observation) for v in route), cal)
         if box is None:
             return None
-    occupancy = OccupancyMap(Grid.of(box, cal.voxel), box)
-    for view in route:
-        occupancy.integrate(scan(view.observation, occupancy.grid, cal))
-    return occupancy
+    return memory_of(question, cal).route_map(route, box)
 
 
 def shared_region(
@@ -147,7 +145,6 @@ class OfflineVerifier:
         """Every candidate's score, best first."""
         cal = self.calibration
         box = shared_region(question, history, candidates, cal)
-        maps: dict[tuple[int, ...], OccupancyMap] = {}
         # where only what objects do answers the question, empty space seen is no evidence
         kind = classify(question)
         interaction, measurement = needs_interaction(kind), kind in MEASURED_NAMES
@@ -156,12 +153,7 @@ class OfflineVerifier:
             route = list(cand.route) or list(history)
             score = gain = 0
             if box is not None:  # nothing seen anywhere yet: no candidate shows more than another
-                key = tuple(id(v.observation) for v in route)
-                if key not in maps:
-                    occupancy = route_map(question, route, cal, box)
-                    assert occupancy is not None  # a map over a given region
-                    maps[key] = occupancy
-                occupancy = maps[key]
+                occupancy = memory_of(question, cal).route_map(route, box)
                 now = scan(cand.view.observation, occupancy.grid, cal)
                 gain = occupancy.gain(now, surfaces=interaction) + _changed(
                     route, cand.view.observation, occupancy, cal
