@@ -128,6 +128,10 @@ class Row(BaseModel):
     """The identity stamps (see :mod:`pw_ray.bench.identity`); ``None`` on rows written before them."""
     task_hash: str | None = None
     code_version: str | None = None
+    forced_reasoning: str | None = None
+    """On a forced row, the answer agent's reasoning for its forced choice: why it could not
+    decide (an offline agent names what it had not seen, or that it has no measure for what
+    was asked). Absent on other rows and on rows written before it was kept."""
 
     @property
     def key(self) -> tuple[str, str]:

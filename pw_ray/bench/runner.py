@@ -130,6 +130,7 @@ def row_of(
         renders=s.renders,
         candidates=s.candidates,
         duplicates_pruned=s.duplicates_pruned,
+        **({"forced_reasoning": result.reasoning} if result.forced else {}),
     )
 
 

@@ -81,6 +81,21 @@ def test_question_kinds(text: str, options: list[str], answer_type: str, kind: Q
     assert classify(question(text, options, answer_type)) is kind
 
 
+@pytest.mark.parametrize(
+    "text",
+    ["Is the red cube to the left of the blue ball?", "Is the mug facing the window?", "Does the lamp match the sofa?"],
+)
+def test_a_yes_no_relation_without_a_measure_abstains_and_says_why(text: str) -> None:
+    q = question(text, ["yes", "no"])
+    assert classify(q) is QuestionKind.UNMEASURED
+    (start,) = views(screen(0.15), [{"name": "screen", "category": "screen"}], [FRONT])
+    answerer = OfflineAnswerer()
+    reply = answerer.answer_sync(q, [start])
+    assert reply.answer == "unknown" and "no measure for the relation" in reply.reasoning
+    forced = answerer.answer_sync(q, [start], force=True)
+    assert forced.answer == "yes" and "no measure for the relation" in forced.reasoning
+
+
 # -- contact: judged across the line between the objects, at a common height -------------------
 
 CONTACT_REGISTRY = _registry(("a", "cube", "red cube"), ("b", "box", "blue box"))

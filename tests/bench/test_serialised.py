@@ -33,6 +33,8 @@ def test_a_search_row_and_trace_hold_plain_strings() -> None:
     )
     saved = _json(row_of(VariantConfig(name="ParallelWorld"), TASK, result).data())
     assert saved["stop_reason"] == "budget"
+    # a forced answer's row keeps why the agent could not decide; other rows carry no such field
+    assert result.forced and saved["forced_reasoning"] == result.reasoning
     trace = _json(result.to_dict())
     assert trace["stats"]["stop_reason"] == "budget" and trace["stats"]["replay_mismatches"] == 1
     assert trace["replay_faults"] == [f"step 1: replay of {L!r} gave a different state than its candidate"]

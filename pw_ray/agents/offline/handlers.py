@@ -18,10 +18,13 @@ import numpy as np
 from pw_ray.agents.base import AnswerReply, Question, View
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration, confidence
 from pw_ray.agents.offline.kinds import (
+    CONTACT_WORDS,
+    GAP_WORDS,
     HIDDEN_WORDS,
     HOLD_WORDS,
     INSIDE_WORDS,
     ON_WORDS,
+    RELATION_PHRASES,
     RELATION_WORDS,
     UNDER_WORDS,
     QuestionKind,
@@ -32,7 +35,7 @@ from pw_ray.agents.offline.kinds import (
     gap_question,
     reading,
 )
-from pw_ray.agents.offline.occupancy import Grid, OccupancyMap, scan
+from pw_ray.agents.offline.memory import memory_of
 from pw_ray.agents.offline.scene import (
     Region,
     Surface,
@@ -220,20 +223,25 @@ def largest_square(mask: np.ndarray) -> int:
     return best
 
 
-def largest_hole(surface: Surface, height: float, route: Sequence[View], cal: Calibration = CALIBRATION) -> float:
+def largest_hole(
+    question: Question, surface: Surface, height: float, route: Sequence[View], cal: Calibration = CALIBRATION
+) -> float:
     """Width (m) of the widest square patch of ``surface`` where an object up to ``height`` tall
     could stand unseen: neither the surface nor the layer just above it has been observed
     there, and nothing was seen standing there up to that height."""
     region = Region((*surface.lo, surface.level - cal.voxel), (*surface.hi, surface.level + height))
-    grid = Grid.of(region, cal.voxel)
-    occupancy = OccupancyMap(grid)
-    for view in route:
-        occupancy.integrate(scan(view.observation, grid, cal))
-    known, occupied = occupancy.known(), occupancy.occupied()
-    base = math.floor(surface.level / cal.voxel) - grid.lo[2]
-    base = min(max(base, 0), grid.shape[2] - 1)
+    occupancy = memory_of(question, cal).route_map(route, region)
+    grid = occupancy.grid
+    # the surface's part of the question's grid (which may cover more than the surface)
+    lo = np.floor(np.asarray(region.lo) / grid.voxel).astype(int) - np.asarray(grid.lo)
+    hi = np.ceil(np.asarray(region.hi) / grid.voxel).astype(int) - np.asarray(grid.lo)
+    lo, hi = np.clip(lo, 0, grid.shape), np.clip(np.maximum(hi, lo + 1), 0, grid.shape)
+    part = np.s_[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
+    known, occupied = occupancy.known()[part], occupancy.occupied()[part]
+    base = math.floor(surface.level / grid.voxel) - grid.lo[2] - lo[2]
+    base = min(max(base, 0), known.shape[2] - 1)
     observed = np.asarray(known[:, :, base : base + 2].any(axis=2) | occupied[:, :, base:].any(axis=2))
-    return largest_square(~observed) * cal.voxel
+    return largest_square(~observed) * grid.voxel
 
 
 def count(ev: Evidence) -> AnswerReply:
@@ -257,7 +265,7 @@ def count(ev: Evidence) -> AnswerReply:
                 surfaces.setdefault((s.name, round(s.level / ev.cal.voxel)), s)
     width = min(float(np.min(p.hi[:2] - p.lo[:2])) for p in counted)
     height = max(float(p.hi[2] - p.lo[2]) for p in counted)
-    hole = max((largest_hole(s, height, ev.route, ev.cal) for s in surfaces.values()), default=math.inf)
+    hole = max((largest_hole(ev.question, s, height, ev.route, ev.cal) for s in surfaces.values()), default=math.inf)
     answer = str(len(counted))
     if math.isinf(hole):
         return AnswerReply(answer, 0.5, f"{answer} seen; the surface they stand on was not found")
@@ -642,6 +650,15 @@ def order(ev: Evidence) -> AnswerReply:
     return AnswerReply(", ".join(ranked), conf, reasoning)
 
 
+def unmeasured(ev: Evidence) -> AnswerReply:
+    """An abstention that says why: no relation the agents measure is in the question."""
+    measured = sorted({" ".join(phrase) for phrase, _ in RELATION_PHRASES} | CONTACT_WORDS | GAP_WORDS)
+    return _unknown(
+        "abstaining: the offline agents have no measure for the relation this yes/no question asks "
+        f"(they measure: {', '.join(measured)})"
+    )
+
+
 HANDLERS: dict[QuestionKind, Callable[[Evidence], AnswerReply]] = {
     QuestionKind.COUNT: count,
     QuestionKind.ORDER: order,
@@ -653,6 +670,7 @@ HANDLERS: dict[QuestionKind, Callable[[Evidence], AnswerReply]] = {
     QuestionKind.CONTAINMENT: containment,
     QuestionKind.SLIDING: sliding,
     QuestionKind.IDENTIFY: identify,
+    QuestionKind.UNMEASURED: unmeasured,
 }
 
 

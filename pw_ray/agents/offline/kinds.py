@@ -33,6 +33,9 @@ class QuestionKind(str, Enum):
     CONTAINMENT = "containment"
     SLIDING = "sliding"
     IDENTIFY = "identify"
+    UNMEASURED = "unmeasured"
+    """A yes or no question about a relation the offline agents have no measure for (say "to the
+    left of"): they abstain and say which, rather than read it as something else."""
     """Which option an object described by the question is (e.g. the occluded one)."""
 
 
@@ -180,8 +183,8 @@ def classify(question: Question) -> QuestionKind:
         return QuestionKind.ORDER
     if is_yes_no(question) and (CONTACT_WORDS | GAP_WORDS) & text:
         return QuestionKind.CONTACT
-    if is_yes_no(question) and not SLIDING_WORDS & text and reading(question) is not None:
-        return QuestionKind.RELATION
+    if is_yes_no(question) and not SLIDING_WORDS & text:
+        return QuestionKind.RELATION if reading(question) is not None else QuestionKind.UNMEASURED
     if DISTANCE_WORDS & text:
         return QuestionKind.DISTANCE
     if ELEVATION_WORDS & text:
