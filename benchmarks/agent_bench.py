@@ -77,7 +77,8 @@ def main() -> None:
                         per_step[name][step].append(cpu / n)
                 print(
                     f"{name}: {task.id} {walls[name][-1]:.1f} s, {result.stats.steps} steps, "
-                    f"{result.stats.candidates} candidates, correct={result.correct}",
+                    f"{result.stats.candidates} candidates, agent {result.stats.agent_s or 0:.1f} s, "
+                    f"simulators {result.stats.sim_s or 0:.1f} s, correct={result.correct}",
                     flush=True,
                 )
     steps = sorted({s for table_ in per_step.values() for s in table_})
@@ -91,6 +92,15 @@ def main() -> None:
         spread = max(values) / min(values)
         row = " ".join(f"{c:5.1f}" if c is not None else "    -" for c in cells)
         print(f"{name:>12} {row} {means[name]:6.1f} {spread:7.2f}")
+    print("(step spread: the mean of the last three steps over the mean of the first three)")
+    for name, by in per_step.items():
+        ordered = [statistics.mean(by[s]) for s in sorted(by)]
+        if len(ordered) >= 6:
+            first, last = statistics.mean(ordered[:3]), statistics.mean(ordered[-3:])
+            print(
+                f"{name:>12}: steps {min(by)}-{min(by) + 2} {first * 1000:.1f} ms, last three {last * 1000:.1f} ms "
+                f"(ratio {last / first:.2f})"
+            )
     low, high = min(means.values()), max(means.values())
     print(f"\nacross scenes: mean per candidate {low:.1f} to {high:.1f} ms (max/min {high / low:.2f})")
     for name, times in walls.items():

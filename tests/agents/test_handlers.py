@@ -69,6 +69,10 @@ def test_confidence_rule() -> None:
         ("Which box does the red cube fit inside best?", ["a box", "b box"], "choice", QuestionKind.CONTAINMENT),
         ("Placed on the ramp, which block slides down it?", ["a", "b"], "choice", QuestionKind.SLIDING),
         ("How should you stack them? List them from bottom to top.", ["a", "b"], "sequence", QuestionKind.ORDER),
+        ("Which order makes the most stable stack?", ["a", "b"], "sequence", QuestionKind.ORDER),
+        ("In what order are the boxes stacked, from the bottom up?", ["a", "b"], "sequence", QuestionKind.ARRANGEMENT),
+        ("Name the stacked boxes from top to bottom.", ["a", "b"], "sequence", QuestionKind.ARRANGEMENT),
+        ("List the boxes of the pile, lowest first.", ["a", "b"], "sequence", QuestionKind.ARRANGEMENT),
         (
             "What is the object hidden behind the screen: a cube or a ball?",
             ["cube", "ball"],
@@ -518,3 +522,38 @@ def test_distance_wordings(text: str, far: bool) -> None:
 
     q = question(text, ["red cube", "blue cube"])
     assert classify(q) is QuestionKind.DISTANCE and asks_far(q) is far
+
+
+# -- arrangement: a sequence of items as they stand ------------------------------------------
+
+STACK_REGISTRY = _registry(("low", "box", "red box"), ("mid", "box", "blue box"), ("high", "box", "green box"))
+#: three boxes stacked, largest at the bottom (heights 4, 3 and 2 cm)
+STACK = (
+    body("low", (0.05, 0.05, 0.02), RED, 0.1, 0.0)
+    + body("mid", (0.04, 0.04, 0.015), BLUE, 0.1, 0.0, TOP + 0.041)
+    + body("high", (0.03, 0.03, 0.01), GREEN, 0.1, 0.0, TOP + 0.072)
+)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("In what order are the boxes stacked, from the bottom up?", "red box, blue box, green box"),
+        ("Name the stacked boxes from top to bottom.", "green box, blue box, red box"),
+        ("List the boxes of the stack from the top down.", "green box, blue box, red box"),
+    ],
+)
+def test_an_arrangement_is_read_from_how_the_items_stand(text: str, expected: str) -> None:
+    (start,) = views(STACK, STACK_REGISTRY, [FRONT])
+    q = question(text, ["blue box", "green box", "red box"], "sequence")
+    reply = ANSWER.answer_sync(q, [start])
+    assert reply.answer == expected and reply.confidence > 0.9, reply.reasoning
+    # the plan of the same items is another question: the largest footprint at the bottom
+    plan = question("How should you stack the boxes to make the most stable stack?", q.options, "sequence")
+    assert classify(plan) is QuestionKind.ORDER
+
+
+def test_an_arrangement_waits_for_every_item() -> None:
+    (start,) = views(STACK, STACK_REGISTRY, [FRONT])
+    q = question("In what order are the boxes stacked?", ["blue box", "green box", "purple box"], "sequence")
+    assert ANSWER.answer_sync(q, [start]).answer == "unknown"

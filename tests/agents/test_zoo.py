@@ -17,7 +17,7 @@ from pw_ray.tasks import TaskRecord, parse_answer, score
 from pw_ray.world import Simulator
 from pw_ray.world.builtin import COLOURS, SHAPES
 from pw_ray.world.scene import geoms_aabb
-from tests.agents.zoo import FORMS, RELATIONS, WORDINGS, draw
+from tests.agents.zoo import FORMS, RELATIONS, WORDINGS, draw, instance, room, table
 
 SEED = 2026
 #: four instances of every relation: each truth value and each place of the answer among the
@@ -204,6 +204,18 @@ def test_the_same_seed_draws_the_same_records_byte_for_byte() -> None:
     assert [t.model_dump_json() for t in again] == [t.model_dump_json() for t in DRAW]
     other = draw(len(DRAW), SEED + 1)
     assert [t.model_dump_json() for t in other] != [t.model_dump_json() for t in DRAW]
+
+
+def test_a_fixed_layout_poses_the_question_on_that_support() -> None:
+    """The benchmarks' fixed scene sizes: the same relation and seed, on the support given."""
+    big = instance(SEED, 0, lambda rng: room(5.0, 5.0))
+    small = instance(SEED, 0, lambda rng: table(0.5, 0.4, 0.75))
+    assert big.room == "floor" and small.room == "table"
+    assert big.runner_task == small.runner_task == RELATIONS[0]
+    lo, hi = big.metadata["mujoco"]["camera_bounds"]
+    assert hi[0] - lo[0] > 9 and hi[1] - lo[1] > 9  # the camera may roam the whole 10 m room
+    with settled(big) as w:
+        assert w.at_rest and score(big, parse_answer(big, str(measured(w))))
 
 
 def test_every_relation_answer_form_and_support_is_drawn() -> None:

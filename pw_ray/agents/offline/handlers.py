@@ -31,6 +31,7 @@ from pw_ray.agents.offline.kinds import (
     Relation,
     asks_far,
     asks_low,
+    asks_top_first,
     counted_phrase,
     gap_question,
     reading,
@@ -650,6 +651,24 @@ def order(ev: Evidence) -> AnswerReply:
     return AnswerReply(", ".join(ranked), conf, reasoning)
 
 
+def arrangement(ev: Evidence) -> AnswerReply:
+    """The options in the order they stand, by the height of each one's middle (the median height
+    of its visible surface): stacked items occupy heights that do not overlap, so their middles
+    keep their order however much of each is hidden. From the bottom unless asked from the top;
+    the error of a height is one pixel footprint where the item was seen best."""
+    items = {o: ev.option(o) for o in ev.question.option_texts}
+    seen = {o: p for o, p in items.items() if p is not None}
+    if len(seen) < len(items):
+        return _unknown("not every item has been seen")
+    middle = {o: float(np.median(p.points[:, 2])) for o, p in seen.items()}
+    ranked = sorted(middle, key=lambda o: middle[o], reverse=asks_top_first(ev.question))
+    margin = min((abs(middle[a] - middle[b]) for a, b in itertools.pairwise(ranked)), default=math.inf)
+    sigma = max(ev.footprint(p) for p in seen.values())
+    conf = confidence(margin=margin, sigma=sigma, quality=min(ev.quality(p) for p in seen.values()))
+    reasoning = "heights of their middles: " + ", ".join(f"{o} {middle[o] * 100:.1f} cm" for o in ranked)
+    return AnswerReply(", ".join(ranked), conf, reasoning)
+
+
 def unmeasured(ev: Evidence) -> AnswerReply:
     """An abstention that says why: no relation the agents measure is in the question."""
     measured = sorted({" ".join(phrase) for phrase, _ in RELATION_PHRASES} | CONTACT_WORDS | GAP_WORDS)
@@ -662,6 +681,7 @@ def unmeasured(ev: Evidence) -> AnswerReply:
 HANDLERS: dict[QuestionKind, Callable[[Evidence], AnswerReply]] = {
     QuestionKind.COUNT: count,
     QuestionKind.ORDER: order,
+    QuestionKind.ARRANGEMENT: arrangement,
     QuestionKind.CONTACT: contact,
     QuestionKind.RELATION: relation,
     QuestionKind.DISTANCE: distance,

@@ -21,7 +21,9 @@ class QuestionKind(str, Enum):
 
     COUNT = "count"
     ORDER = "order"
-    """A sequence of the options (e.g. a stacking order, bottom to top)."""
+    """A sequence of the options to build (the most stable stacking order, bottom to top)."""
+    ARRANGEMENT = "arrangement"
+    """A sequence of the options as they stand (a stack's items, bottom to top or top down)."""
     CONTACT = "contact"
     RELATION = "relation"
     """Yes or no: does a spatial relation (:class:`Relation`) hold between two named objects."""
@@ -153,6 +155,20 @@ def asks_low(question: Question) -> bool:
     return bool(LOW_WORDS & text or ("height" in text and LESS_WORDS & text))
 
 
+#: Words that make a sequence question a plan ("how should you stack them", "the most stable
+#: stack") rather than a description of how the items stand ("in what order are they stacked").
+PLAN_WORDS = frozenset({"should", "would", "could", "best", "stable", "stably", "stability", "make", "build"})
+
+
+def asks_top_first(question: Question) -> bool:
+    """Whether a sequence is asked from the top ("from top to bottom", "from the top down"): the
+    text says "top" before it says "bottom" (from the bottom up is the convention otherwise)."""
+    text = words(question.text)
+    top = text.index("top") if "top" in text else None
+    bottom = text.index("bottom") if "bottom" in text else None
+    return top is not None and (bottom is None or top < bottom)
+
+
 def is_yes_no(question: Question) -> bool:
     return {normalize(o) for o in question.option_texts} == {"yes", "no"}
 
@@ -180,7 +196,8 @@ def classify(question: Question) -> QuestionKind:
     if question.answer_type == "count" or (options and all(o.strip().isdigit() for o in options)):
         return QuestionKind.COUNT
     if question.answer_type == "sequence":
-        return QuestionKind.ORDER
+        # a modal or a goal asks what to do with the items; otherwise the question asks how they are
+        return QuestionKind.ORDER if PLAN_WORDS & text else QuestionKind.ARRANGEMENT
     if is_yes_no(question) and (CONTACT_WORDS | GAP_WORDS) & text:
         return QuestionKind.CONTACT
     if is_yes_no(question) and not SLIDING_WORDS & text:
@@ -210,6 +227,7 @@ MEASURED_NAMES = {
     QuestionKind.HEIGHT: 0,
     QuestionKind.ELEVATION: 0,
     QuestionKind.ORDER: 0,
+    QuestionKind.ARRANGEMENT: 0,
 }
 #: Kinds whose two objects are named in the text and whose options are yes and no.
 PAIR_KINDS = frozenset({QuestionKind.CONTACT, QuestionKind.RELATION})

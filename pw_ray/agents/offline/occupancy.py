@@ -17,7 +17,6 @@ unobserved-voxel count, which treats unknown space as see-through).
 
 from __future__ import annotations
 
-import functools
 import math
 import weakref
 from dataclasses import dataclass
@@ -139,15 +138,6 @@ def dilate(mask: np.ndarray) -> np.ndarray:
 _SCANS: weakref.WeakKeyDictionary[Observation, dict[Grid, Scan]] = weakref.WeakKeyDictionary()
 
 
-@functools.lru_cache(maxsize=8)
-def _centres(grid: Grid) -> np.ndarray:
-    """World coordinates of every voxel centre of ``grid``, in flat order (read-only)."""
-    axes = [(np.arange(n) + lo + 0.5) * grid.voxel for n, lo in zip(grid.shape, grid.lo, strict=True)]
-    out = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3).astype(np.float32)
-    out.setflags(write=False)
-    return out
-
-
 def scan(obs: Observation, grid: Grid, cal: Calibration = CALIBRATION) -> Scan:
     """Carve ``obs``'s depth into ``grid`` (cached per image and grid).
 
@@ -180,22 +170,36 @@ def scan(obs: Observation, grid: Grid, cal: Calibration = CALIBRATION) -> Scan:
     normals = _normals(hits)
     occupied_mask = grid.hit(grid.flat(hits.reshape(-1, 3)))
     # every voxel centre in the camera's frame (in single precision: millimetres at 10 m are
-    # far below a voxel): depth along the optical axis, then image column and row
+    # far below a voxel): the grid is a lattice, so each camera coordinate is a sum of one term
+    # per grid axis, broadcast, with no (voxels, 3) array
     y, p = math.radians(cam.yaw), math.radians(cam.pitch)
     forward = np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
     left = np.array([-math.sin(y), math.cos(y), 0.0])
-    basis = np.stack([forward, -left, np.cross(forward, left)]).astype(np.float32)
-    local = (_centres(grid) - origin.astype(np.float32)) @ basis.T
-    z = local[:, 0]
+    basis = np.stack([forward, -left, np.cross(forward, left)])
+    axes = [
+        ((np.arange(n) + lo + 0.5) * grid.voxel - origin[i]).astype(np.float32)
+        for i, (n, lo) in enumerate(zip(grid.shape, grid.lo, strict=True))
+    ]
+    z, across, upward = (
+        (
+            (axes[0] * np.float32(b[0]))[:, None, None]
+            + (axes[1] * np.float32(b[1]))[None, :, None]
+            + (axes[2] * np.float32(b[2]))[None, None, :]
+        ).ravel()
+        for b in basis
+    )
     with np.errstate(divide="ignore", invalid="ignore"):
-        u, v = local[:, 1] / z, local[:, 2] / z
-    col, row = u * np.float32(focal) + np.float32(width / 2), np.float32(height / 2) - v * np.float32(focal)
+        col = across / z * np.float32(focal) + np.float32(width / 2)
+        row = np.float32(height / 2) - upward / z * np.float32(focal)
     seen = np.flatnonzero((z > 1e-6) & (col >= 0) & (col < width) & (row >= 0) & (row < height))
-    c, r, u, v = col[seen].astype(np.intp), row[seen].astype(np.intp), u[seen], v[seen]
-    # the surface's normal in the camera's frame, dotted with each centre's ray (1, u, v): the
-    # centre's distance from the surface's plane is its distance along the ray times that
-    n = (normals.astype(np.float32) @ basis.T)[r // stride, c // stride]
-    clearance = (obs.depth[r, c] - z[seen]) * np.abs(n[:, 0] + n[:, 1] * u + n[:, 2] * v)
+    c, r = col[seen].astype(np.intp), row[seen].astype(np.intp)
+    # a centre's distance from the surface's plane is its distance along its pixel's ray times
+    # the ray's incidence on the surface (the normal dotted with the ray, whose optical-axis
+    # component is 1)
+    rays = camera_rays(cam.yaw, cam.pitch, obs.fovy, height, width)[::stride, ::stride]
+    incidence = np.abs(np.einsum("ijk,ijk->ij", normals, rays)).astype(np.float32).ravel()
+    sampled_width = rays.shape[1]
+    clearance = (obs.depth.ravel()[r * width + c] - z[seen]) * incidence[(r // stride) * sampled_width + c // stride]
     seen_free = seen[clearance > 0.5 * math.sqrt(3) * grid.voxel]
     free = seen_free[~occupied_mask[seen_free]]
     result = Scan(free, np.flatnonzero(occupied_mask))
