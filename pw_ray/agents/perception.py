@@ -130,6 +130,32 @@ def camera_rays(yaw: float, pitch: float, fovy: float, height: int, width: int) 
     return rays
 
 
+def seen_past(obs: Observation, points: np.ndarray, margin: float) -> np.ndarray:
+    """Which world ``points`` (N, 3) ``obs`` saw past: each lies inside the frame, and the surface
+    its pixel shows is more than ``margin`` (metres along the optical axis) beyond it, so the
+    line of sight went through it. Without depth, none."""
+    if obs.depth is None or not len(points):
+        return np.zeros(len(points), dtype=bool)
+    cam = obs.camera
+    y, p = math.radians(cam.yaw), math.radians(cam.pitch)
+    forward = np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
+    left = np.array([-math.sin(y), math.cos(y), 0.0])
+    local = (np.asarray(points, dtype=float) - np.asarray(cam.pos)) @ np.stack(
+        [forward, -left, np.cross(forward, left)]
+    ).T
+    height, width = obs.depth.shape
+    focal = focal_pixels(obs)
+    z = local[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        col = np.floor(local[:, 1] / z * focal + width / 2)
+        row = np.floor(height / 2 - local[:, 2] / z * focal)
+    inside = (z > 1e-6) & (col >= 0) & (col < width) & (row >= 0) & (row < height)
+    out = np.zeros(len(points), dtype=bool)
+    at = np.flatnonzero(inside)
+    out[at] = obs.depth[row[at].astype(np.intp), col[at].astype(np.intp)] > z[at] + margin
+    return out
+
+
 def world_points(obs: Observation, pixels: tuple[slice, slice] = (slice(None), slice(None))) -> np.ndarray | None:
     """World coordinates of the pixels ``pixels`` selects (rows, columns; all by default):
     (H', W', 3), or ``None`` without a depth channel."""

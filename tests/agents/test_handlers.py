@@ -557,3 +557,18 @@ def test_an_arrangement_waits_for_every_item() -> None:
     (start,) = views(STACK, STACK_REGISTRY, [FRONT])
     q = question("In what order are the boxes stacked?", ["blue box", "green box", "purple box"], "sequence")
     assert ANSWER.answer_sync(q, [start]).answer == "unknown"
+
+
+def test_a_gap_counts_only_where_a_line_of_sight_went_through_it() -> None:
+    """Two boxes 4 cm apart nearly in line away from the camera: from there the near one hides
+    the space between them, so the gap its visible surfaces show is no evidence; from the side a
+    line of sight passes through it."""
+    world = body("a", (0.03, 0.03, 0.03), RED, 0.0, 0.0) + body("b", (0.03, 0.03, 0.03), BLUE, 0.1, 0.0)
+    registry = _registry(("a", "cube", "red cube"), ("b", "box", "blue box"))
+    q = question("Are the red cube and the blue box touching?", ["yes", "no"])
+    along = CameraPose.looking_at((-0.7, -0.15, 1.1), (0.05, 0.0, TOP))  # 11 degrees off their line
+    front, side = views(world, registry, [along, SIDE])
+    hidden = ANSWER.answer_sync(q, [front])
+    assert hidden.answer == "unknown" and "no view has seen through" in hidden.reasoning
+    seen = ANSWER.answer_sync(q, [front, side])
+    assert seen.answer == "no" and seen.confidence > 0.9, seen.reasoning

@@ -47,7 +47,7 @@ from pw_ray.agents.offline.scene import (
     tokens,
     top_surface,
 )
-from pw_ray.agents.perception import COLOUR_WORDS, Percept, focal_pixels, merge, perceive
+from pw_ray.agents.perception import COLOUR_WORDS, Percept, focal_pixels, merge, perceive, seen_past
 from pw_ray.tasks.answers import normalize
 from pw_ray.world.actions import Kind
 
@@ -289,6 +289,28 @@ def _pair(ev: Evidence) -> list[Percept]:
     return refs[:2]
 
 
+def _seen_through(ev: Evidence, start: np.ndarray, end: np.ndarray, clear: float) -> bool:
+    """Whether some image of the route saw past a point of the open segment ``start``..``end``
+    more than ``clear`` (the facing edges' own error, a pixel footprint) from either end: points
+    one pixel footprint apart, each seen past by more than that footprint."""
+    length = float(np.linalg.norm(end - start))
+    step = ev.cal.pixel_footprint(
+        float(np.linalg.norm((start + end) / 2 - ev.route[-1].observation.camera.pos)), ev.focal
+    )
+    if length <= 2 * clear:
+        return False
+    t = np.arange(clear, length - clear, max(step, 1e-3)) / length
+    points = start + (end - start) * t[:, None]
+    return any(
+        seen_past(
+            v.observation,
+            points,
+            ev.cal.pixel_footprint(float(np.linalg.norm(points[0] - v.observation.camera.pos)), ev.focal),
+        ).any()
+        for v in ev.route
+    )
+
+
 def contact(ev: Evidence) -> AnswerReply:
     """Touching when the gap between their facing surfaces, measured at a common height along
     the horizontal line between them, is below what one pixel on each edge can resolve. The
@@ -297,7 +319,8 @@ def contact(ev: Evidence) -> AnswerReply:
     if len(pair) < 2:
         return _unknown("the two objects have not both been seen")
     a_name, b_name = pair[0].name, pair[1].name
-    best: tuple[float, float, float, float] | None = None  # (sigma, gap, side-on, quality)
+    # (sigma, gap, side-on, quality, the gap's ends)
+    best: tuple[float, float, float, float, tuple[np.ndarray, np.ndarray]] | None = None
     for view, percepts in zip(ev.route, ev.views, strict=True):
         if a_name not in percepts or b_name not in percepts:
             continue
@@ -313,17 +336,30 @@ def contact(ev: Evidence) -> AnswerReply:
         band_b = b.points[(b.points[:, 2] >= low) & (b.points[:, 2] <= high)]
         if len(band_a) < 3 or len(band_b) < 3 or side_on < 1e-3:
             continue
-        gap = float(np.percentile(band_b[:, :2] @ u, 1) - np.percentile(band_a[:, :2] @ u, 99))
+        near, far = float(np.percentile(band_a[:, :2] @ u, 99)), float(np.percentile(band_b[:, :2] @ u, 1))
+        gap = far - near
         quality = min(ev.quality(a), ev.quality(b))
         sigma = ev.cal.pixel_footprint(max(a.distance, b.distance), ev.focal) / side_on
         if best is None or sigma / max(quality, 1e-6) < best[0] / max(best[3], 1e-6):
-            best = (sigma, gap, side_on, quality)
+            # the gap's two ends, on the line between the centroids at the common band's middle
+            middle = (a.centroid + b.centroid)[:2] / 2
+            across = middle - u * float(middle @ u)
+            level = (low + high) / 2
+            ends = (np.array([*(across + u * near), level]), np.array([*(across + u * far), level]))
+            best = (sigma, gap, side_on, quality, ends)
     if best is None:
         return _unknown("the two objects have not been seen together at a common height")
-    sigma, gap, side_on, quality = best
+    sigma, gap, side_on, quality, ends = best
     # a gap within two standard errors of zero (each facing edge is exact to a pixel of a
     # side-on view, so the gap to sqrt 2 pixels) cannot be told from touching
     resolvable = 2 * math.sqrt(2) * sigma * side_on
+    if gap > resolvable and not _seen_through(ev, *ends, sigma * side_on):
+        # the facing surfaces measured are the visible ones: where no line of sight went through
+        # the space between them, hidden parts of either may fill it, and nothing shows a gap
+        return _unknown(
+            f"the visible facing surfaces are {gap * 100:.1f} cm apart, but no view has seen through the "
+            "space between them"
+        )
     # "is there a gap between them" asks the other way round
     answer = "yes" if (gap <= resolvable) != gap_question(ev.question) else "no"
     conf = confidence(margin=abs(gap - resolvable), sigma=sigma, quality=quality)
