@@ -110,6 +110,15 @@ def focal_pixels(obs: Observation) -> float:
     return (obs.rgb.shape[0] / 2) / math.tan(math.radians(obs.fovy) / 2)
 
 
+def camera_basis(yaw: float, pitch: float) -> np.ndarray:
+    """The camera's axes as rows, in world coordinates: forward (the optical axis), image right,
+    image up (degrees; no roll). A point's camera coordinates are ``basis @ (point - pos)``."""
+    y, p = math.radians(yaw), math.radians(pitch)
+    forward = np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
+    left = np.array([-math.sin(y), math.cos(y), 0.0])
+    return np.stack([forward, -left, np.cross(forward, left)])
+
+
 @functools.lru_cache(maxsize=64)
 def camera_rays(yaw: float, pitch: float, fovy: float, height: int, width: int) -> np.ndarray:
     """(H, W, 3) ray directions scaled so that ``pos + ray * depth`` is a pixel's world point
@@ -118,14 +127,11 @@ def camera_rays(yaw: float, pitch: float, fovy: float, height: int, width: int) 
     Read-only and cached by orientation: every role measures the same images (perception, the
     occupancy scan, the support samples), and sibling views share a pose, so most images' rays
     were computed already; 64 of them at 320x240 hold 59 MB."""
-    y, p = math.radians(yaw), math.radians(pitch)
-    forward = np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
-    left = np.array([-math.sin(y), math.cos(y), 0.0])
-    up = np.cross(forward, left)
+    forward, right, up = camera_basis(yaw, pitch)
     focal = (height / 2) / math.tan(math.radians(fovy) / 2)
     cols = (np.arange(width) + 0.5 - width / 2) / focal
     rows = (height / 2 - np.arange(height) - 0.5) / focal
-    rays = forward + cols[None, :, None] * -left + rows[:, None, None] * up
+    rays = forward + cols[None, :, None] * right + rows[:, None, None] * up
     rays.setflags(write=False)
     return rays
 
@@ -137,12 +143,7 @@ def seen_past(obs: Observation, points: np.ndarray, margin: float) -> np.ndarray
     if obs.depth is None or not len(points):
         return np.zeros(len(points), dtype=bool)
     cam = obs.camera
-    y, p = math.radians(cam.yaw), math.radians(cam.pitch)
-    forward = np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
-    left = np.array([-math.sin(y), math.cos(y), 0.0])
-    local = (np.asarray(points, dtype=float) - np.asarray(cam.pos)) @ np.stack(
-        [forward, -left, np.cross(forward, left)]
-    ).T
+    local = (np.asarray(points, dtype=float) - np.asarray(cam.pos)) @ camera_basis(cam.yaw, cam.pitch).T
     height, width = obs.depth.shape
     focal = focal_pixels(obs)
     z = local[:, 0]

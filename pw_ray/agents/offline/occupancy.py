@@ -1,8 +1,9 @@
 """A voxel occupancy map over a question's region, built from depth images, and information gain.
 
-Each voxel is unknown, free or occupied. A depth image carves free space along every pixel's ray
-up to the measured surface and marks the voxel it hits occupied (space carving as in
-occupancy-grid mapping, Elfes 1989; the ray-casting integration of OctoMap, Hornung et al. 2013).
+Each voxel is unknown, free or occupied. A depth image carves free space in front of the measured
+surface and marks the voxels its surface points lie in occupied (space carving as in
+occupancy-grid mapping, Elfes 1989), each voxel projected into the image once (the projective
+integration of KinectFusion, Newcombe et al. 2011) rather than each ray marched through the grid.
 Voxels hold log-odds of occupancy updated with OctoMap's sensor model, so that views which
 disagree only about where a surface falls inside a voxel do not flip it. The *gain* of a view over
 a map is the number of voxels of the question's region whose state it changes: unknown voxels it
@@ -25,7 +26,7 @@ import numpy as np
 
 from pw_ray.agents.offline.calibration import CALIBRATION, Calibration
 from pw_ray.agents.offline.scene import Region
-from pw_ray.agents.perception import camera_rays, focal_pixels, world_points
+from pw_ray.agents.perception import camera_basis, camera_rays, focal_pixels, world_points
 from pw_ray.world.observation import Observation
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
@@ -172,10 +173,7 @@ def scan(obs: Observation, grid: Grid, cal: Calibration = CALIBRATION) -> Scan:
     # every voxel centre in the camera's frame (in single precision: millimetres at 10 m are
     # far below a voxel): the grid is a lattice, so each camera coordinate is a sum of one term
     # per grid axis, broadcast, with no (voxels, 3) array
-    y, p = math.radians(cam.yaw), math.radians(cam.pitch)
-    forward = np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
-    left = np.array([-math.sin(y), math.cos(y), 0.0])
-    basis = np.stack([forward, -left, np.cross(forward, left)])
+    basis = camera_basis(cam.yaw, cam.pitch)
     axes = [
         ((np.arange(n) + lo + 0.5) * grid.voxel - origin[i]).astype(np.float32)
         for i, (n, lo) in enumerate(zip(grid.shape, grid.lo, strict=True))

@@ -25,7 +25,7 @@ from pw_ray.agents.offline.kinds import QuestionKind, classify
 from pw_ray.agents.offline.occupancy import FREE, UNKNOWN, OccupancyMap, dilate
 from pw_ray.agents.offline.scene import by_option
 from pw_ray.agents.offline.verifier import route_map
-from pw_ray.agents.perception import merge, perceive
+from pw_ray.agents.perception import camera_basis, merge, perceive
 from pw_ray.world.actions import Action, Kind
 from pw_ray.world.camera import CameraPose, move_delta
 
@@ -60,8 +60,7 @@ def frontier_centre(occupancy: OccupancyMap) -> np.ndarray | None:
 
 def _aim_error(pose: CameraPose, target: np.ndarray) -> float:
     """Angle (radians) between the optical axis and the direction to ``target``."""
-    y, p = math.radians(pose.yaw), math.radians(pose.pitch)
-    axis = np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
+    axis = camera_basis(pose.yaw, pose.pitch)[0]
     d = target - np.asarray(pose.pos)
     return math.acos(max(-1.0, min(1.0, float(axis @ d) / (float(np.linalg.norm(d)) + 1e-9))))
 
