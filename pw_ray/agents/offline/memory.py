@@ -3,7 +3,7 @@
 Every call of a question (each verifier ranking, answer and policy step) used to build its own
 grid around the region it saw and ray-carve every image of every route into it again, so a
 question's cost grew with its route's length at every step and with the size of the scene
-(docs/agents.md, "Cost"). Here a question has one world-aligned grid that only grows to cover
+(docs/agents.md, "One grid per question"). Here a question has one world-aligned grid that only grows to cover
 the regions its calls ask about, with a voxel that coarsens as the grid grows so that it never
 holds more than :data:`VOXEL_BUDGET` voxels; an image is carved into a grid once (the scans are
 cached per image); and a route's map is its parent route's map plus one image, kept for the
